@@ -1,0 +1,18 @@
+"""ropekit: geometrically exact rods (Duan, Li & Pai 2013) for rope, cable and hair assets."""
+
+from .errors import ConstraintError, ConvergenceError, ModelError, RopekitError, SceneError
+from .model import (
+    Arc, Circle, Clamp, Curve, DistributedForce, Fix, Helix, Joint, Line, Material, Model, Pin,
+    PointForce, PointMoment, Rod, circle, ellipse, rectangle, tube,
+)
+from .solvers.static import StaticSettings, solve_static
+from .trajectory import Trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Arc", "Circle", "Clamp", "ConstraintError", "ConvergenceError", "Curve", "DistributedForce",
+    "Fix", "Helix", "Joint", "Line", "Material", "Model", "ModelError", "Pin", "PointForce",
+    "PointMoment", "Rod", "RopekitError", "SceneError", "StaticSettings", "Trajectory", "circle",
+    "ellipse", "rectangle", "solve_static", "tube",
+]

@@ -1,0 +1,34 @@
+"""Every user-facing failure of ropekit, each subclassing the matching builtin."""
+
+from __future__ import annotations
+
+
+class RopekitError(Exception):
+    """Base class of ropekit's own errors."""
+
+
+class ModelError(RopekitError, ValueError):
+    """A model description that cannot be built: bad dimensions, names, arc lengths."""
+
+
+class SceneError(ModelError):
+    """A scene file that cannot be loaded; the message names the file and the key path."""
+
+    def __init__(self, reason: str, *, file: str | None = None, key: str | None = None):
+        self.reason = reason
+        self.file = file
+        self.key = key
+        where = ": ".join(part for part in (file, key) if part)
+        super().__init__(f"{where}: {reason}" if where else reason)
+
+
+class ConstraintError(ModelError):
+    """Constraints that contradict each other or cannot be satisfied."""
+
+
+class ConvergenceError(RopekitError, RuntimeError):
+    """A solver that finally failed; `result` keeps everything computed before the failure."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result

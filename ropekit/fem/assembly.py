@@ -1,0 +1,62 @@
+"""Global assembly: internal force vector and sparse tangent stiffness over all elements.
+
+The sparsity pattern is fixed by the mesh, so the scatter of element blocks into CSR storage is
+computed once and each assembly is a single pass over the (E, 14, 14) block array.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+
+from .element import element_forces
+
+
+@njit(cache=True)
+def _scatter(target_index, values, out):
+    out[:] = 0.0
+    for i in range(values.size):
+        out[target_index[i]] += values[i]
+
+
+class Assembler:
+    """Internal energy, force (ndof,) and tangent (CSR, ndof x ndof) of a mesh at q."""
+
+    def __init__(self, mesh) -> None:
+        self.mesh = mesh
+        n = mesh.dof_count
+        d = mesh.element_dofs
+        rows = np.repeat(d, 14, axis=1).ravel()
+        cols = np.tile(d, (1, 14)).ravel()
+        keys = rows.astype(np.int64) * n + cols
+        unique, self._target = np.unique(keys, return_inverse=True)
+        self._rows, self._cols = unique // n, unique % n
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(self._rows, minlength=n))])
+        self._fe = np.zeros((mesh.element_count, 14))
+        self._ke = np.zeros((mesh.element_count, 14, 14))
+
+    def element_blocks(self, q: np.ndarray, tangent: bool = True):
+        """Element energies (E,), forces (E, 14) and tangents (E, 14, 14) at q."""
+        m = self.mesh
+        energy = element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness,
+                                m.element_dofs, q, self._fe, self._ke, tangent)
+        return energy, self._fe, self._ke
+
+    def energy(self, q: np.ndarray) -> float:
+        """Strain energy [J] (Eq. 13a)."""
+        return float(self.element_blocks(q, tangent=False)[0].sum())
+
+    def force(self, q: np.ndarray) -> np.ndarray:
+        """Internal force vector dPi/dq (ndof,)."""
+        _, fe, _ = self.element_blocks(q, tangent=False)
+        return np.bincount(self.mesh.element_dofs.ravel(), fe.ravel(), minlength=self.mesh.dof_count)
+
+    def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+        """Internal force (ndof,) and exact tangent stiffness (CSR)."""
+        _, fe, ke = self.element_blocks(q, tangent=True)
+        n = self.mesh.dof_count
+        f = np.bincount(self.mesh.element_dofs.ravel(), fe.ravel(), minlength=n)
+        data = np.empty(len(self._rows))
+        _scatter(self._target, ke.ravel(), data)
+        return f, sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))

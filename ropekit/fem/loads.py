@@ -1,0 +1,86 @@
+"""External loads: dead forces (constant vector) and point moments (configuration-dependent).
+
+Gravity is the dead load rho A g per unit length, in reference components T0(s) g at each
+quadrature point (DESIGN.md); a point force P at s adds H(s)^T T0(s) P. Point moments are
+conjugate to the virtual rotations of Eq. 9 and depend on the deformed frame, so they bring a
+load stiffness (not symmetric in general).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..model.model import DistributedForce, PointForce, PointMoment
+from ._kernels import moment_dead_jet, moment_follower_jet
+from .mesh import point_z
+
+_ROTATION_ROWS = [0, 1, 2, 6]  # (a1, a2, a3, phi) inside z
+
+
+def dead_load_vector(model) -> np.ndarray:
+    """Gravity, distributed and point forces at full load (ndof,) [N]."""
+    mesh = model.mesh
+    f = np.zeros(mesh.dof_count)
+    qp = mesh.quadrature
+    w = mesh.quadrature_weights.ravel()
+    per_length = np.outer(mesh.mass_per_length[qp.element], model.gravity)  # (n, 3) global [N/m]
+    for load in model.loads:
+        if isinstance(load, DistributedForce):
+            on_rod = mesh.element_rod[qp.element] == model.rod_index(load.rod)
+            per_length[on_rod] += load.force
+    local = np.einsum("nij,nj->ni", qp.frames, per_length)  # reference components
+    contrib = np.einsum("nci,nc->ni", qp.H, local) * w[:, None]
+    np.add.at(f, qp.dofs, contrib)
+    for load in model.loads:
+        if isinstance(load, PointForce):
+            i = model.rod_index(load.rod)
+            pts = mesh.rod_points(i, model.rods[i].arc_length(load.at))
+            local = pts.frames[0] @ load.force
+            np.add.at(f, pts.dofs[0], pts.H[0].T @ local)
+    return f
+
+
+class MomentLoads:
+    """The point moments of a model at full load: generalized forces and their Jacobian."""
+
+    def __init__(self, model) -> None:
+        mesh = model.mesh
+        self.mesh = mesh
+        self.items = []
+        for load in model.loads:
+            if isinstance(load, PointMoment):
+                i = model.rod_index(load.rod)
+                pts = mesh.rod_points(i, model.rods[i].arc_length(load.at))
+                # global components -> reference components at s (= section components at rest)
+                m = pts.frames[0] @ load.moment
+                self.items.append((pts, m, load.follower))
+
+    def __bool__(self) -> bool:
+        return bool(self.items)
+
+    def evaluate(self, q: np.ndarray, with_jacobian: bool = True):
+        """Generalized moment forces (ndof,) and d/dq (CSR or None) at full load."""
+        n = self.mesh.dof_count
+        f = np.zeros(n)
+        rows, cols, vals = [], [], []
+        gen, dgen = np.empty(4), np.empty((4, 4))
+        for pts, m, follower in self.items:
+            y = point_z(pts, q)[0, _ROTATION_ROWS]
+            pole = self.mesh.poles[pts.element[0]]
+            (moment_follower_jet if follower else moment_dead_jet)(y, pole, m, gen, dgen)
+            g = pts.G[0, _ROTATION_ROWS]  # (4, 14)
+            dofs = pts.dofs[0]
+            np.add.at(f, dofs, g.T @ gen)
+            if with_jacobian:
+                block = g.T @ dgen @ g
+                rows.append(np.repeat(dofs, 14))
+                cols.append(np.tile(dofs, 14))
+                vals.append(block.ravel())
+        if not with_jacobian:
+            return f, None
+        if not rows:
+            return f, sp.csr_matrix((n, n))
+        jac = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+        return f, jac
+

@@ -1,0 +1,125 @@
+"""The discretization of a Model: DOF layout, element connectivity and quadrature-point data.
+
+Nodes of all rods are numbered rod after rod; node n owns DOFs 7 n .. 7 n + 6 (DOF_NAMES).
+Everything here is computed once per model and then only read.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .shape import G0, gauss, point_operator
+
+QUADRATURE_ORDER = 5
+"""Gauss points per element: exact for the mass matrix, and what the prototype measured h^4 with."""
+
+
+class Points(NamedTuple):
+    """Operators at points along the rods (quadrature points, sample points, load points)."""
+
+    element: np.ndarray  # (n,) global element index
+    xi: np.ndarray  # (n,) local coordinate in [0, 1]
+    s: np.ndarray  # (n,) arc length [m]
+    G: np.ndarray  # (n, 8, 14) z = G q_e + g0
+    H: np.ndarray  # (n, 3, 14) displacement components d = H q_e
+    positions: np.ndarray  # (n, 3) reference positions R [m]
+    frames: np.ndarray  # (n, 3, 3) reference frames T0 (rows ix, iy, iz)
+    curvatures: np.ndarray  # (n, 3) k [1/m]
+    dofs: np.ndarray  # (n, 14) global DOF indices of the element
+
+
+class Mesh:
+    """DOF layout and quadrature data of a Model."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+        node_offset, elem_offset = [], []
+        n_nodes = n_elems = 0
+        conn, lengths, s0, rod_of = [], [], [], []
+        for i, rod in enumerate(model.rods):
+            node_offset.append(n_nodes)
+            elem_offset.append(n_elems)
+            e = np.arange(rod.elements)
+            conn.append(np.stack([n_nodes + e, n_nodes + (e + 1) % rod.node_count], 1))
+            lengths.append(np.full(rod.elements, rod.length / rod.elements))
+            s0.append(rod.node_s[0] + e * rod.length / rod.elements)
+            rod_of.append(np.full(rod.elements, i))
+            n_nodes += rod.node_count
+            n_elems += rod.elements
+        self.node_offset = np.array(node_offset)
+        self.element_offset = np.array(elem_offset + [n_elems])
+        self.node_count = n_nodes
+        self.element_count = n_elems
+        self.dof_count = 7 * n_nodes
+        self.connectivity = np.concatenate(conn)  # (E, 2)
+        self.element_length = np.concatenate(lengths)  # (E,)
+        self.element_s0 = np.concatenate(s0)
+        self.element_rod = np.concatenate(rod_of)
+        self.element_dofs = (7 * self.connectivity[:, :, None] + np.arange(7)).reshape(-1, 14)
+
+        # material and section stiffness per element: (EA, GJ, EI2, EI3) of Eq. 13b
+        stiff, mass = [], []
+        for rod in model.rods:
+            m, sec = rod.material, rod.section
+            row = [m.youngs_modulus * sec.area, m.shear_modulus * sec.torsion_constant,
+                   m.youngs_modulus * sec.i2, m.youngs_modulus * sec.i3]
+            stiff.append(np.tile(row, (rod.elements, 1)))
+            mass.append(np.full(rod.elements, m.density * sec.area))
+        self.stiffness = np.concatenate(stiff)  # (E, 4)
+        self.mass_per_length = np.concatenate(mass)  # (E,) [kg/m]
+
+        xg, wg = gauss(QUADRATURE_ORDER)
+        e = np.repeat(np.arange(n_elems), len(xg))
+        xi = np.tile(xg, n_elems)
+        self.quadrature = self.points(e, xi)
+        nq = len(xg)
+        self.quadrature_weights = (wg[None, :] * self.element_length[:, None])  # (E, Q) [m]
+        self.G = self.quadrature.G.reshape(n_elems, nq, 8, 14)
+        self.kq = self.quadrature.curvatures.reshape(n_elems, nq, 3)
+        # the paper's 3-2-1 chart: the pole is the reference iz of every element
+        self.poles = np.tile([0.0, 0.0, 1.0], (n_elems, 1))
+
+    def element_at(self, rod_index: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Global element index and xi in [0, 1] of arc lengths s on a rod."""
+        rod = self.model.rods[rod_index]
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        h = rod.length / rod.elements
+        local = np.clip(np.floor(s / h).astype(int), 0, rod.elements - 1)
+        xi = np.clip(s / h - local, 0.0, 1.0)
+        return self.element_offset[rod_index] + local, xi
+
+    def points(self, element: np.ndarray, xi: np.ndarray) -> Points:
+        """Operators and reference geometry at (element, xi) pairs."""
+        element = np.asarray(element, dtype=int)
+        xi = np.asarray(xi, dtype=float)
+        s = self.element_s0[element] + xi * self.element_length[element]
+        n = len(element)
+        positions, frames = np.empty((n, 3)), np.empty((n, 3, 3))
+        k, dk = np.empty((n, 3)), np.empty((n, 3))
+        for i, rod in enumerate(self.model.rods):
+            sel = self.element_rod[element] == i
+            if np.any(sel):
+                c = rod.centerline.evaluate(s[sel])
+                positions[sel], frames[sel], k[sel], dk[sel] = c
+        g, h = point_operator(xi, self.element_length[element], k, dk)
+        return Points(element, xi, s, g, h, positions, frames, k, self.element_dofs[element])
+
+    def rod_points(self, rod_index: int, s) -> Points:
+        """Operators at arc lengths s [m] of one rod."""
+        return self.points(*self.element_at(rod_index, s))
+
+    def node_dofs(self, rod_index: int, node: int) -> np.ndarray:
+        """The 7 global DOFs of a rod's local node."""
+        return 7 * (self.node_offset[rod_index] + node) + np.arange(7)
+
+    def rod_dofs(self, rod_index: int) -> slice:
+        rod = self.model.rods[rod_index]
+        start = 7 * self.node_offset[rod_index]
+        return slice(start, start + 7 * rod.node_count)
+
+
+def point_z(points: Points, q: np.ndarray) -> np.ndarray:
+    """z = G q_e + g0 at points, (n, 8)."""
+    return np.einsum("nij,nj->ni", points.G, q[points.dofs]) + G0

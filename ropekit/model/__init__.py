@@ -1,0 +1,13 @@
+"""Immutable model descriptions: materials, sections, centerlines, rods, constraints, loads."""
+
+from .centerline import Arc, Centerline, Circle, Curve, Helix, Line
+from .material import Material
+from .model import DOF_NAMES, Clamp, DistributedForce, Fix, Joint, Model, Pin, PointForce, PointMoment
+from .rod import Rod
+from .section import Section, circle, ellipse, rectangle, tube
+
+__all__ = [
+    "Arc", "Centerline", "Circle", "Curve", "Helix", "Line", "Material", "DOF_NAMES", "Clamp",
+    "DistributedForce", "Fix", "Joint", "Model", "Pin", "PointForce", "PointMoment", "Rod", "Section",
+    "circle", "ellipse", "rectangle", "tube",
+]

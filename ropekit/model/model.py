@@ -1,0 +1,161 @@
+"""The immutable model: rods, constraints and loads, checked once when built."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..errors import ModelError
+from .rod import Rod
+
+DOF_NAMES = ("u", "v", "w", "du", "dv", "dw", "phi")
+"""The seven unknowns of a node: displacements along (ix, iy, iz) [m], their s-derivatives, and
+the torsion angle phi [rad] (DESIGN.md ordering; the paper orders them u, v, w, phi, w', v', u')."""
+
+
+def _vec3(value, what: str) -> np.ndarray:
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ModelError(f"{what} must be three finite numbers, got {value!r}")
+    return v
+
+
+# ----------------------------------------------------------------------------- loads
+
+
+@dataclass(frozen=True, eq=False)
+class PointForce:
+    """A dead force [N] in global components at arc length `at` of a rod."""
+
+    rod: str
+    at: str | float
+    force: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force", _vec3(self.force, "point_force force"))
+
+
+@dataclass(frozen=True, eq=False)
+class PointMoment:
+    """A point moment [N m]: dead (about a fixed global axis) or, with `follower`, fixed in the
+    section frame (its global components given at the reference configuration)."""
+
+    rod: str
+    at: str | float
+    moment: np.ndarray
+    follower: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "moment", _vec3(self.moment, "point_moment moment"))
+
+
+@dataclass(frozen=True, eq=False)
+class DistributedForce:
+    """A dead force per unit length [N/m] in global components along the whole rod."""
+
+    rod: str
+    force: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force", _vec3(self.force, "distributed_force force"))
+
+
+# ----------------------------------------------------------------------------- constraints
+
+
+@dataclass(frozen=True, eq=False)
+class Pin:
+    """The centerline point at `at` held at `position` [m] (default: where it is in the reference)."""
+
+    rod: str
+    at: str | float
+    position: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Clamp:
+    """A pin plus the tangent direction and the section's roll at `at` (axial stretch stays free).
+
+    `direction` (global, default the reference tangent) and `roll` [rad] about it set the held
+    frame; with both defaults the section keeps its reference orientation.
+    """
+
+    rod: str
+    at: str | float
+    position: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    roll: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Fix:
+    """Prescribed values of named nodal unknowns (see DOF_NAMES) at a node."""
+
+    rod: str
+    at: str | float
+    values: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """A socket joint (Eq. 24): `rod` at `at` and `other` at `other_at` share their position."""
+
+    rod: str
+    at: str | float
+    other: str
+    other_at: str | float
+
+
+Load = PointForce | PointMoment | DistributedForce
+Constraint = Pin | Clamp | Fix | Joint
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Rods, constraints and loads; gravity [m/s^2] acts on every rod as a dead load."""
+
+    rods: tuple[Rod, ...]
+    constraints: tuple = ()
+    loads: tuple = ()
+    gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    name: str = "scene"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rods", tuple(self.rods))
+        object.__setattr__(self, "constraints", tuple(self.constraints))
+        object.__setattr__(self, "loads", tuple(self.loads))
+        object.__setattr__(self, "gravity", _vec3(self.gravity, "gravity"))
+        if not self.rods:
+            raise ModelError("a model needs at least one rod")
+        names = [r.name for r in self.rods]
+        if len(set(names)) != len(names):
+            raise ModelError(f"rod names must be unique, got {names}")
+        for item in self.constraints + self.loads:
+            rod = self.rod(item.rod)
+            if hasattr(item, "at"):
+                s = rod.arc_length(item.at, f"{type(item).__name__.lower()} at")
+                if isinstance(item, Fix):
+                    rod.node_at(s, "fix at")
+                    bad = set(item.values) - set(DOF_NAMES)
+                    if bad:
+                        raise ModelError(f"fix values: unknown unknowns {sorted(bad)}; valid: {list(DOF_NAMES)}")
+            if isinstance(item, Joint):
+                self.rod(item.other).arc_length(item.other_at, "joint other_at")
+
+    def rod(self, name: str) -> Rod:
+        for r in self.rods:
+            if r.name == name:
+                return r
+        raise ModelError(f"unknown rod {name!r}; rods are {[r.name for r in self.rods]}")
+
+    def rod_index(self, name: str) -> int:
+        return self.rods.index(self.rod(name))
+
+    @cached_property
+    def mesh(self):
+        """The discretization (DOF layout, quadrature-point geometry), built once."""
+        from ..fem.mesh import Mesh
+
+        return Mesh(self)

@@ -1,0 +1,70 @@
+"""A rod: a reference centerline with a section, a material and an element count."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ModelError
+from .centerline import Centerline
+from .material import Material
+from .section import Section
+
+
+@dataclass(frozen=True, eq=False)
+class Rod:
+    """One rod of `elements` equal elements along its centerline (closed centerlines make rings)."""
+
+    name: str
+    centerline: Centerline
+    section: Section
+    material: Material
+    elements: int
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.elements, (int, np.integer)) or isinstance(self.elements, bool) or self.elements < 1:
+            raise ModelError(f"rod {self.name!r}: elements must be a positive integer, got {self.elements!r}")
+        if self.closed and self.elements < 3:
+            raise ModelError(f"rod {self.name!r}: a closed rod needs at least 3 elements, got {self.elements}")
+
+    @property
+    def length(self) -> float:
+        return self.centerline.length
+
+    @property
+    def closed(self) -> bool:
+        return self.centerline.closed
+
+    @property
+    def node_count(self) -> int:
+        return self.elements if self.closed else self.elements + 1
+
+    @property
+    def node_s(self) -> np.ndarray:
+        """Arc lengths of the nodes [m], (node_count,)."""
+        return np.linspace(0.0, self.length, self.elements + 1)[: self.node_count]
+
+    def arc_length(self, at: str | float, what: str = "at") -> float:
+        """Resolve `at` ("start", "end" or an arc length [m]) to an arc length on this rod."""
+        if isinstance(at, str):
+            if at == "start":
+                return 0.0
+            if at == "end":
+                return self.length
+            raise ModelError(f"{what} must be 'start', 'end' or an arc length in m, got {at!r}")
+        if isinstance(at, bool) or not isinstance(at, (int, float, np.floating, np.integer)) or not math.isfinite(at):
+            raise ModelError(f"{what} must be 'start', 'end' or an arc length in m, got {at!r}")
+        tol = 1e-9 * self.length
+        if not -tol <= at <= self.length + tol:
+            raise ModelError(f"{what} = {at} lies outside rod {self.name!r} (length {self.length:.6g} m)")
+        return float(min(max(at, 0.0), self.length))
+
+    def node_at(self, s: float, what: str = "at") -> int:
+        """Index of the node at arc length s; fails when s is not at a node."""
+        h = self.length / self.elements
+        j = int(round(s / h))
+        if abs(j * h - s) > 1e-9 * self.length:
+            raise ModelError(f"{what} = {s} is not at a node of rod {self.name!r} (spacing {h:.6g} m)")
+        return j % self.node_count

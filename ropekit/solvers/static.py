@@ -1,0 +1,171 @@
+"""Static equilibrium F_int(q) = lam R(q) by Newton's method with load stepping.
+
+Each load step projects the previous solution onto the constraints at the new load factor and
+iterates Newton on the reduced unknowns (q = q_p + Z y) with the exact tangent, a backtracking
+line search on the residual norm, and convergence on residual and increment. A step that fails
+is cut in half; below `min_step` the solve stops with a ConvergenceError that names the load
+factor and carries every converged step.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..constraints import reduce
+from ..errors import ConvergenceError, ModelError
+from ..fem.assembly import Assembler
+from ..fem.loads import MomentLoads, dead_load_vector
+from ..trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class StaticSettings:
+    """Newton and load-stepping controls. Tolerances are relative to the load scale."""
+
+    load_steps: int = 10
+    max_iterations: int = 25
+    residual_tolerance: float = 1e-9
+    increment_tolerance: float = 1e-10
+    min_step: float = 1e-4
+    line_search: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.load_steps, int) or self.load_steps < 1:
+            raise ModelError(f"load_steps must be a positive integer, got {self.load_steps!r}")
+        if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
+            raise ModelError(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+
+
+GROWTH_LIMIT = 1e8
+"""Residual growth over one Newton step beyond which the line search backtracks."""
+
+
+class StaticProblem:
+    """Residual and tangent of a model's static equilibrium at load factor lam."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+        self.assembler = Assembler(model.mesh)
+        self.dead = dead_load_vector(model)
+        self.moments = MomentLoads(model)
+
+    def residual(self, q: np.ndarray, lam: float) -> np.ndarray:
+        r = self.assembler.force(q) - lam * self.dead
+        if self.moments:
+            r -= lam * self.moments.evaluate(q, with_jacobian=False)[0]
+        return r
+
+    def residual_and_tangent(self, q: np.ndarray, lam: float):
+        f, k = self.assembler.force_and_tangent(q)
+        r = f - lam * self.dead
+        if self.moments:
+            fm, km = self.moments.evaluate(q)
+            r -= lam * fm
+            k = k - lam * km
+        return r, k
+
+    def scale(self, q: np.ndarray, lam: float) -> float:
+        """A force scale for relative tolerances: external load, else internal force, else 1."""
+        ext = lam * np.linalg.norm(self.dead)
+        if self.moments:
+            ext += lam * np.linalg.norm(self.moments.evaluate(q, with_jacobian=False)[0])
+        return max(ext, np.linalg.norm(self.assembler.force(q)), 1e-300) if ext == 0 else ext
+
+
+def line_search(problem: StaticProblem, zt, q: np.ndarray, dq: np.ndarray, norm: float, lam: float) -> float:
+    """A safeguarding backtrack: the full Newton step unless it blows the residual up.
+
+    Slender rods legitimately raise the residual by orders of magnitude on the first step of a
+    load increment (the axial term spikes after a bending step) and then converge
+    quadratically, so a descent condition would throttle them; only non-finite residuals or a
+    growth beyond GROWTH_LIMIT are backtracked, by halving.
+    """
+    alpha = 1.0
+    for _ in range(8):
+        trial = float(np.linalg.norm(zt @ problem.residual(q + alpha * dq, lam)))
+        if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
+            return alpha
+        alpha *= 0.5
+    return alpha
+
+
+def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSettings):
+    """Newton iterations at a fixed load factor. Returns (q, stats) or raises ConvergenceError."""
+    red = reduce(problem.model, lam)
+    z = red.basis
+    zt = z.T.tocsr()
+    q = red.particular + z @ (zt @ (q - red.particular))
+    history = []
+    scale = None
+    for it in range(settings.max_iterations + 1):
+        r, k = problem.residual_and_tangent(q, lam)
+        rr = zt @ r
+        norm = float(np.linalg.norm(rr))
+        if scale is None:
+            scale = max(problem.scale(q, lam), norm, 1e-300)
+        history.append(norm)
+        if norm <= settings.residual_tolerance * scale:
+            return q, {"iterations": it, "residuals": history}
+        if it == settings.max_iterations:
+            break
+        kr = (zt @ k @ z).tocsc()
+        try:
+            dy = spla.spsolve(kr, -rr) if kr.shape[0] > 0 else np.zeros(0)
+        except RuntimeError as exc:  # singular factor
+            raise ConvergenceError(f"singular tangent at load factor {lam:.6g}: {exc}") from exc
+        if not np.all(np.isfinite(dy)):
+            raise ConvergenceError(f"singular tangent at load factor {lam:.6g}")
+        dq = z @ dy
+        alpha = line_search(problem, zt, q, dq, norm, lam) if settings.line_search else 1.0
+        q = q + alpha * dq
+        if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
+                norm <= 1e3 * settings.residual_tolerance * scale:
+            history.append(float(np.linalg.norm(zt @ problem.residual(q, lam))))
+            return q, {"iterations": it + 1, "residuals": history}
+    raise ConvergenceError(
+        f"Newton did not converge at load factor {lam:.6g} in {settings.max_iterations} iterations "
+        f"(residual {history[-1]:.3e}, scale {scale:.3e})"
+    )
+
+
+def solve_static(model, settings: StaticSettings | None = None, *, progress=None) -> Trajectory:
+    """Static solution of `model` by load stepping from lam = 0 to 1.
+
+    Returns a Trajectory whose `time` holds the load factors of the converged steps. On final
+    failure raises ConvergenceError with `.result` = the trajectory of the converged steps.
+    """
+    settings = settings or StaticSettings()
+    start = time.perf_counter()
+    problem = StaticProblem(model)
+    q = np.zeros(model.mesh.dof_count)
+    lams, states, stats = [0.0], [q.copy()], [{"load_factor": 0.0, "iterations": 0, "residuals": []}]
+    lam, step = 0.0, 1.0 / settings.load_steps
+    while lam < 1.0 - 1e-12:
+        target = min(1.0, lam + step)
+        try:
+            q_new, info = newton(problem, q, target, settings)
+        except ConvergenceError as exc:
+            step *= 0.5
+            if step < settings.min_step:
+                traj = Trajectory(model, np.array(lams), np.array(states), stats, "failed", str(exc),
+                                  time.perf_counter() - start)
+                raise ConvergenceError(
+                    f"static solve failed at load factor {target:.6g} (last converged {lam:.6g}): {exc}",
+                    result=traj,
+                ) from exc
+            continue
+        lam, q = target, q_new
+        lams.append(lam)
+        states.append(q.copy())
+        stats.append({"load_factor": lam, **info})
+        if progress is not None:
+            progress(lam, info)
+        if info["iterations"] <= 4:
+            step = min(step * 1.5, 1.0 / settings.load_steps)
+    return Trajectory(model, np.array(lams), np.array(states), stats, "completed", "",
+                      time.perf_counter() - start)

@@ -1,0 +1,68 @@
+"""The results of a solve: states over time (or load factor) and what can be sampled from them."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fem.fields import Fields, fields
+
+
+@dataclass
+class Trajectory:
+    """States q (T, ndof) at `time` (T,) [s, or the load factor in statics], with the solver's
+    statistics per step. Bakers and writers read it; nothing here calls a solver."""
+
+    model: object
+    time: np.ndarray
+    q: np.ndarray
+    steps: list = field(default_factory=list)
+    status: str = "completed"
+    message: str = ""
+    wall_seconds: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def sample(self, rod: str, s=None, frame: int = -1) -> Fields:
+        """Fields of a rod at arc lengths s [m] (default: its nodes) in one time sample."""
+        i = self.model.rod_index(rod)
+        r = self.model.rods[i]
+        s = r.node_s if s is None else s
+        return fields(self.model.mesh, i, s, self.q[frame])
+
+    def node_fields(self, rod: str) -> list[Fields]:
+        """Fields at the nodes of a rod, one per time sample."""
+        return [self.sample(rod, frame=t) for t in range(len(self))]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The result.npz contents: time, q, and per rod s, positions, frames, forces, moments."""
+        out = {"time": np.asarray(self.time, dtype=float), "q": np.asarray(self.q)}
+        for rod in self.model.rods:
+            per_step = self.node_fields(rod.name)
+            out[f"{rod.name}/s"] = rod.node_s
+            for key in ("positions", "frames", "strains", "forces", "moments"):
+                out[f"{rod.name}/{key}"] = np.stack([getattr(f, key) for f in per_step])
+        return out
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write result.npz atomically (a temporary file, then rename)."""
+        write_npz_atomic(path, self.arrays())
+
+
+def write_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    """np.savez to a temporary file in the target folder, then rename it into place."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

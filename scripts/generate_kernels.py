@@ -1,0 +1,156 @@
+"""Generate ropekit/fem/_kernels.py: strain jets and moment-load jets in closed form.
+
+The strains of the paper (Eq. 3, 5-6, in the pole form of DESIGN.md) are written once here in
+sympy; their first and second derivatives with respect to the eight point unknowns
+z = (a1, a2, a3, a1', a2', a3', phi, phi') are differentiated symbolically and printed as
+plain scalar code that numba compiles. Run after changing a formula:
+
+    python scripts/generate_kernels.py
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+OUT = pathlib.Path(__file__).resolve().parents[1] / "ropekit" / "fem" / "_kernels.py"
+
+
+def cross(x, y):
+    return sp.Matrix([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]])
+
+
+def frame_vectors(a, phi, p):
+    """î2, î3 from the pole p, then i2, i3 turned by phi about i1 (DESIGN.md, section 2)."""
+    n = sp.sqrt(a.dot(a))
+    pa = p.dot(a)
+    m = sp.sqrt(n**2 - pa**2)  # |p x a| for a unit pole
+    c2 = cross(p, a) / m
+    c3 = (p * n**2 - a * pa) / (n * m)
+    i2 = sp.cos(phi) * c2 + sp.sin(phi) * c3
+    i3 = -sp.sin(phi) * c2 + sp.cos(phi) * c3
+    return n, pa, i2, i3
+
+
+def strains(z, k, p):
+    """(e, rho1, rho2, rho3) of Eq. 3 and 5-6 with a pole p fixed in reference components."""
+    a = sp.Matrix(z[0:3])
+    b = sp.Matrix(z[3:6])
+    phi, dphi = z[6], z[7]
+    n, pa, i2, i3 = frame_vectors(a, phi, p)
+    e = n - 1
+    rho1 = dphi + k.dot(a) / n + pa * p.dot(cross(a, b)) / (n * (n**2 - pa**2))
+    bend = (b + cross(k, a)) / n
+    rho2 = -i3.dot(bend)
+    rho3 = i2.dot(bend)
+    return [e, rho1, rho2, rho3]
+
+
+def rotation_jacobian(zn, p):
+    """d(theta1, theta2, theta3)/d(a1, a2, a3, phi): virtual rotations about (i1, i2, i3), Eq. 9."""
+    a = sp.Matrix(zn[0:3])
+    phi = zn[3]
+    n, pa, i2, i3 = frame_vectors(a, phi, p)
+    m2 = n**2 - pa**2
+    # dtheta1 = dphi + (p.a) p.(a x da) / (n m2), the pole's share of the roll; p.(a x da) = da.(p x a)
+    d_theta1 = [pa * cross(p, a)[j] / (n * m2) for j in range(3)] + [sp.Integer(1)]
+    d_theta2 = [-i3[j] / n for j in range(3)] + [sp.Integer(0)]
+    d_theta3 = [i2[j] / n for j in range(3)] + [sp.Integer(0)]
+    return sp.Matrix([d_theta1, d_theta2, d_theta3]), i2, i3, a / n
+
+
+def emit(name, args, outputs, doc):
+    """Print a numba function computing the flattened output expressions with CSE."""
+    flat = []
+    targets = []
+    for out_name, expr_list in outputs:
+        for idx, expr in expr_list:
+            targets.append(f"{out_name}[{idx}]")
+            flat.append(expr)
+    repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    printer = PythonCodePrinter({"standard": "python3"})
+    lines = [
+        "@njit(cache=True, fastmath=False, nogil=True)",
+        f"def {name}({', '.join(args)}):",
+        f'    """{doc}"""',
+    ]
+    for sym, expr in repl:
+        lines.append(f"    {sym} = {printer.doprint(expr)}")
+    for tgt, expr in zip(targets, reduced):
+        lines.append(f"    {tgt} = {printer.doprint(expr)}")
+    return "\n".join(lines).replace("math.", "")
+
+
+def main() -> None:
+    zs = sp.symbols("z0:8", real=True)
+    ks = sp.symbols("k0:3", real=True)
+    ps = sp.symbols("p0:3", real=True)
+    z = list(zs)
+    k = sp.Matrix(ks)
+    p = sp.Matrix(ps)
+    unpack = [
+        "    z0, z1, z2, z3, z4, z5, z6, z7 = z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]",
+        "    k0, k1, k2 = k[0], k[1], k[2]",
+        "    p0, p1, p2 = p[0], p[1], p[2]",
+    ]
+    eps = strains(z, k, p)
+    eps_out, jac_out, hess_out = [], [], []
+    for i, s in enumerate(eps):
+        eps_out.append((i, s))
+        for j in range(8):
+            d = sp.diff(s, zs[j])
+            jac_out.append((f"{i}, {j}", d))
+            for m in range(j, 8):
+                hess_out.append((f"{i}, {j}, {m}", sp.diff(d, zs[m])))
+    strain_src = emit(
+        "strain_jet",
+        ["z", "k", "p", "eps", "jac", "hess"],
+        [("eps", eps_out), ("jac", jac_out), ("hess", hess_out)],
+        "Strains (e, rho1, rho2, rho3) at a point, their gradient (4, 8) and the upper triangle "
+        "of their Hessians (4, 8, 8) with respect to z = (a, a', phi, phi'). Eq. 3, 5-6.",
+    )
+    strain_src = strain_src.replace('"""\n', '"""\n' + "\n".join(unpack) + "\n", 1)
+
+    # Generalized nodal forces of a point moment (dead: fixed global axis; follower: fixed
+    # section components) conjugate to the node's (a1, a2, a3, phi), and their derivatives.
+    zn = sp.symbols("y0:4", real=True)
+    ms = sp.symbols("m0:3", real=True)
+    jt, i2, i3, i1 = rotation_jacobian(list(zn), p)
+    mvec = sp.Matrix(ms)
+    dead_m = sp.Matrix([mvec.dot(i1), mvec.dot(i2), mvec.dot(i3)])
+    outs = {}
+    for kind, mm in (("dead", dead_m), ("follower", mvec)):
+        gen = jt.T * mm
+        g_out = [(j, gen[j]) for j in range(4)]
+        d_out = [(f"{j}, {m}", sp.diff(gen[j], zn[m])) for j in range(4) for m in range(4)]
+        src = emit(
+            f"moment_{kind}_jet",
+            ["y", "p", "m", "gen", "dgen"],
+            [("gen", g_out), ("dgen", d_out)],
+            f"Generalized force (4,) of a {kind} point moment on a node's (a1, a2, a3, phi) and its "
+            "Jacobian (4, 4). m: moment in reference components (dead) or section components "
+            "(follower). Virtual rotations of Eq. 9.",
+        )
+        src = src.replace(
+            '"""\n',
+            '"""\n    y0, y1, y2, y3 = y[0], y[1], y[2], y[3]\n    p0, p1, p2 = p[0], p[1], p[2]\n'
+            "    m0, m1, m2 = m[0], m[1], m[2]\n",
+            1,
+        )
+        outs[kind] = src
+
+    header = (
+        '"""GENERATED by scripts/generate_kernels.py: do not edit by hand.\n\n'
+        "Closed-form strain jets of the paper's beam (Eq. 3, 5-6) and point-moment load jets,\n"
+        'differentiated symbolically and compiled by numba."""\n\n'
+        "from math import cos, sin, sqrt\n\n"
+        "from numba import njit\n\n\n"
+    )
+    OUT.write_text(header + strain_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n")
+    print(f"wrote {OUT} ({len(OUT.read_text().splitlines())} lines)")
+
+
+if __name__ == "__main__":
+    main()
