@@ -13,14 +13,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
 from ..fem.assembly import Assembler
 from ..fem.loads import MomentLoads, dead_load_vector
 from ..trajectory import Trajectory
+from . import linear
 
 
 @dataclass(frozen=True)
@@ -69,13 +68,12 @@ class StaticProblem:
             k = k - lam * km
         return r, k
 
-    def scale(self, q: np.ndarray, lam: float) -> float:
-        """A force scale for relative tolerances: external load, else internal force, else 1."""
-        ext = lam * np.linalg.norm(self.dead)
+    def load_norm(self, q: np.ndarray, lam: float) -> float:
+        """Norm of the external load at q and lam [N]: the scale of the residual tolerance."""
+        ext = lam * self.dead
         if self.moments:
-            ext += lam * np.linalg.norm(self.moments.evaluate(q, with_jacobian=False)[0])
-        return max(ext, np.linalg.norm(self.assembler.force(q)), 1e-300) if ext == 0 else ext
-
+            ext = ext + lam * self.moments.evaluate(q, with_jacobian=False)[0]
+        return float(np.linalg.norm(ext))
 
 def line_search(problem: StaticProblem, zt, q: np.ndarray, dq: np.ndarray, norm: float, lam: float) -> float:
     """A safeguarding backtrack: the full Newton step unless it blows the residual up.
@@ -107,16 +105,16 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
         rr = zt @ r
         norm = float(np.linalg.norm(rr))
         if scale is None:
-            scale = max(problem.scale(q, lam), norm, 1e-300)
+            # loads set the scale; a problem driven only by prescribed motion uses its first residual
+            scale = problem.load_norm(q, lam) or max(norm, 1e-300)
         history.append(norm)
         if norm <= settings.residual_tolerance * scale:
             return q, {"iterations": it, "residuals": history}
         if it == settings.max_iterations:
             break
-        kr = (zt @ k @ z).tocsc()
         try:
-            dy = spla.spsolve(kr, -rr) if kr.shape[0] > 0 else np.zeros(0)
-        except RuntimeError as exc:  # singular factor
+            dy = linear.solve(zt @ k @ z, -rr)
+        except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular factor
             raise ConvergenceError(f"singular tangent at load factor {lam:.6g}: {exc}") from exc
         if not np.all(np.isfinite(dy)):
             raise ConvergenceError(f"singular tangent at load factor {lam:.6g}")
