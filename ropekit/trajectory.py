@@ -8,13 +8,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fem.fields import Fields, fields
+from .fem.fields import Fields, FieldSampler
 
 
 @dataclass
 class Trajectory:
     """States q (T, ndof) at `time` (T,) [s, or the load factor in statics], with the solver's
-    statistics per step. Bakers and writers read it; nothing here calls a solver."""
+    statistics per step. Bakers and writers read it; nothing here calls a solver.
+    `load_factor` (T,) scales the loads of each sample (defaults to `time` for statics)."""
 
     model: object
     time: np.ndarray
@@ -23,6 +24,18 @@ class Trajectory:
     status: str = "completed"
     message: str = ""
     wall_seconds: float = 0.0
+    load_factor: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.time = np.asarray(self.time, dtype=float)
+        self.load_factor = self.time.copy() if self.load_factor is None else np.asarray(self.load_factor, float)
+        self._sampler = None
+
+    @property
+    def sampler(self) -> FieldSampler:
+        if self._sampler is None:
+            self._sampler = FieldSampler(self.model)
+        return self._sampler
 
     def __len__(self) -> int:
         return len(self.time)
@@ -32,7 +45,7 @@ class Trajectory:
         i = self.model.rod_index(rod)
         r = self.model.rods[i]
         s = r.node_s if s is None else s
-        return fields(self.model.mesh, i, s, self.q[frame])
+        return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]))
 
     def node_fields(self, rod: str) -> list[Fields]:
         """Fields at the nodes of a rod, one per time sample."""

@@ -50,13 +50,13 @@ class Assembler:
     def force(self, q: np.ndarray) -> np.ndarray:
         """Internal force vector dPi/dq (ndof,)."""
         _, fe, _ = self.element_blocks(q, tangent=False)
-        return np.bincount(self.mesh.element_dofs.ravel(), fe.ravel(), minlength=self.mesh.dof_count)
+        return self.mesh.scatter(fe)
 
     def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
         """Internal force (ndof,) and exact tangent stiffness (CSR)."""
         _, fe, ke = self.element_blocks(q, tangent=True)
         n = self.mesh.dof_count
-        f = np.bincount(self.mesh.element_dofs.ravel(), fe.ravel(), minlength=n)
+        f = self.mesh.scatter(fe)
         data = np.empty(len(self._rows))
         _scatter(self._target, ke.ravel(), data)
         return f, sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))

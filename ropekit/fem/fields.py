@@ -1,10 +1,15 @@
 """Fields along the rods from the unknowns q: positions, frames, strains, stress resultants.
 
 Everything is evaluated from the element's own interpolation at any arc length, vectorized over
-points. Stress resultants (Eq. 25c) are in the deformed frame (i1, i2, i3): F1 = EA e,
-M1 = GJ (rho1 - k1), M2 = EI2 (rho2 - k2), M3 = EI3 (rho3 - k3); the shear forces follow from
-moment balance (Eq. 26a, no distributed moments): (1 + e) F2 = rho2 M1 - rho1 M2 - M3',
-(1 + e) F3 = M2' + rho3 M1 - rho1 M3.
+points. Moments are constitutive (Eq. 25c), in the deformed frame (i1, i2, i3):
+M1 = GJ (rho1 - k1), M2 = EI2 (rho2 - k2), M3 = EI3 (rho3 - k3).
+
+Forces come from equilibrium instead of F1 = EA e: the axial strain of cubic displacement
+components oscillates inside an element (the membrane-locking mechanism), so EA e of an
+axially stiff rod is noisy although the displacements converge. The element's nodal residual
+(internal minus external generalized forces) conjugate to a pure translation of its first node
+is exactly the section force there; inside the element the static balance dF/ds + f = 0 with
+the dead loads carries it along. The value at a point load is its left limit F(s-).
 """
 
 from __future__ import annotations
@@ -13,8 +18,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .element import point_strains, section_frames
+from .element import element_forces, point_strains, section_frames
+from .loads import MomentLoads, distributed_per_length, element_dead_loads, point_forces
 from .mesh import Points, point_z
+from .shape import skew
 
 
 class Fields(NamedTuple):
@@ -35,38 +42,52 @@ def positions(points: Points, q: np.ndarray) -> np.ndarray:
 def frames(points: Points, q: np.ndarray, poles: np.ndarray) -> np.ndarray:
     """Deformed section frames (n, 3, 3), rows (i1, i2, i3) in global components (Eq. 4)."""
     z = point_z(points, q)
-    local = section_frames(z[:, 0:3], z[:, 6], poles[points.element])
-    return local @ points.frames
+    return section_frames(z[:, 0:3], z[:, 6], poles[points.element]) @ points.frames
 
 
-def fields(mesh, rod_index: int, s: np.ndarray, q: np.ndarray) -> Fields:
-    """All fields of one rod at arc lengths s [m]."""
-    s = np.atleast_1d(np.asarray(s, dtype=float))
-    pts = mesh.rod_points(rod_index, s)
-    z = point_z(pts, q)
-    poles = mesh.poles[pts.element]
-    eps, jac = point_strains(z, pts.curvatures, poles)
-    strains = eps - np.concatenate([np.zeros((len(s), 1)), pts.curvatures], axis=1)
-    stiff = mesh.stiffness[pts.element]
-    resultant = stiff * strains  # (F1, M1, M2, M3)
-    # M' = stiffness * J dz/ds; z is smooth inside an element, so a central difference in xi
-    # (one-sided at element ends) gives dz/ds to round-off level for the cubic interpolation
-    delta = 1e-4
-    lo, hi = np.clip(pts.xi - delta, 0, 1), np.clip(pts.xi + delta, 0, 1)
-    z_lo = point_z(mesh.points(pts.element, lo), q)
-    z_hi = point_z(mesh.points(pts.element, hi), q)
-    dz = (z_hi - z_lo) / ((hi - lo) * mesh.element_length[pts.element])[:, None]
-    rate = stiff * np.einsum("nij,nj->ni", jac, dz)  # d/ds of (F1, M1, M2, M3)
-    rho = eps[:, 1:4]
-    m1, m2, m3 = resultant[:, 1], resultant[:, 2], resultant[:, 3]
-    stretch = 1.0 + eps[:, 0]
-    f2 = (rho[:, 1] * m1 - rho[:, 0] * m2 - rate[:, 3]) / stretch
-    f3 = (rate[:, 2] + rho[:, 2] * m1 - rho[:, 0] * m3) / stretch
-    return Fields(
-        s,
-        positions(pts, q),
-        section_frames(z[:, 0:3], z[:, 6], poles) @ pts.frames,
-        strains,
-        np.stack([resultant[:, 0], f2, f3], axis=1),
-        resultant[:, 1:4],
-    )
+class FieldSampler:
+    """Samples the fields of a model's states; holds the load data the force recovery needs."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+        self.mesh = model.mesh
+        self.dead = element_dead_loads(model)
+        self.moments = MomentLoads(model)
+        self.per_length = distributed_per_length(model)
+        self.point_forces = point_forces(model)
+        starts = self.mesh.points(np.arange(self.mesh.element_count), np.zeros(self.mesh.element_count))
+        # translation of an element's first node: delta d = T0 dx, delta d' = -k x delta d
+        self._start_frames = starts.frames
+        self._start_skew = skew(starts.curvatures)
+
+    def start_forces(self, q: np.ndarray, load_factor: float) -> np.ndarray:
+        """Section force (E, 3) [N], global, at the first node of every element."""
+        m = self.mesh
+        fe = np.zeros((m.element_count, 14))
+        element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness, m.element_dofs, q,
+                       fe, np.zeros((1, 14, 14)), False)
+        residual = fe - load_factor * self.dead
+        if self.moments:
+            residual -= load_factor * self.moments.element_forces(q)
+        g_d, g_slope = residual[:, 0:3], residual[:, 3:6]
+        local = g_d + np.einsum("eij,ej->ei", self._start_skew, g_slope)
+        return -np.einsum("eji,ej->ei", self._start_frames, local)
+
+    def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0) -> Fields:
+        """All fields of one rod at arc lengths s [m] in the state q at `load_factor`."""
+        m = self.mesh
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        pts = m.rod_points(rod_index, s)
+        z = point_z(pts, q)
+        poles = m.poles[pts.element]
+        eps, _ = point_strains(z, pts.curvatures, poles)
+        strains = eps - np.concatenate([np.zeros((len(s), 1)), pts.curvatures], axis=1)
+        moments = m.stiffness[pts.element, 1:4] * strains[:, 1:4]
+        along = pts.s - m.element_s0[pts.element]
+        force = self.start_forces(q, load_factor)[pts.element] - load_factor * along[:, None] * self.per_length[pts.element]
+        for element, s_load, value in self.point_forces:
+            passed = (pts.element == element) & (s_load < pts.s)
+            force[passed] -= load_factor * value
+        deformed = section_frames(z[:, 0:3], z[:, 6], poles) @ pts.frames
+        return Fields(s, positions(pts, q), deformed, strains,
+                      np.einsum("nij,nj->ni", deformed, force), moments)

@@ -18,27 +18,47 @@ from .mesh import point_z
 _ROTATION_ROWS = [0, 1, 2, 6]  # (a1, a2, a3, phi) inside z
 
 
-def dead_load_vector(model) -> np.ndarray:
-    """Gravity, distributed and point forces at full load (ndof,) [N]."""
+def distributed_per_length(model) -> np.ndarray:
+    """Dead force per unit reference length of each element (E, 3) [N/m], global: rho A g plus
+    the distributed forces of its rod (both constant along a rod)."""
     mesh = model.mesh
-    f = np.zeros(mesh.dof_count)
-    qp = mesh.quadrature
-    w = mesh.quadrature_weights.ravel()
-    per_length = np.outer(mesh.mass_per_length[qp.element], model.gravity)  # (n, 3) global [N/m]
+    per_length = np.outer(mesh.mass_per_length, model.gravity)
     for load in model.loads:
         if isinstance(load, DistributedForce):
-            on_rod = mesh.element_rod[qp.element] == model.rod_index(load.rod)
-            per_length[on_rod] += load.force
-    local = np.einsum("nij,nj->ni", qp.frames, per_length)  # reference components
-    contrib = np.einsum("nci,nc->ni", qp.H, local) * w[:, None]
-    np.add.at(f, qp.dofs, contrib)
+            per_length[mesh.element_rod == model.rod_index(load.rod)] += load.force
+    return per_length
+
+
+def point_forces(model) -> list[tuple[int, float, np.ndarray]]:
+    """(element, arc length [m], force [N] global) of every point force."""
+    out = []
     for load in model.loads:
         if isinstance(load, PointForce):
             i = model.rod_index(load.rod)
-            pts = mesh.rod_points(i, model.rods[i].arc_length(load.at))
-            local = pts.frames[0] @ load.force
-            np.add.at(f, pts.dofs[0], pts.H[0].T @ local)
-    return f
+            s = model.rods[i].arc_length(load.at)
+            out.append((int(model.mesh.element_at(i, s)[0][0]), s, load.force))
+    return out
+
+
+def element_dead_loads(model) -> np.ndarray:
+    """Consistent element vectors (E, 14) [N, N m] of gravity, distributed and point forces."""
+    mesh = model.mesh
+    qp = mesh.quadrature
+    nq = mesh.quadrature_weights.shape[1]
+    per_length = np.repeat(distributed_per_length(model), nq, axis=0)  # (E Q, 3)
+    local = np.einsum("nij,nj->ni", qp.frames, per_length)  # reference components
+    contrib = np.einsum("nci,nc->ni", qp.H, local) * mesh.quadrature_weights.reshape(-1, 1)
+    fe = contrib.reshape(mesh.element_count, nq, 14).sum(axis=1)
+    for element, s, force in point_forces(model):
+        i = int(mesh.element_rod[element])
+        pts = mesh.points([element], mesh.element_at(i, s)[1])
+        fe[element] += pts.H[0].T @ (pts.frames[0] @ force)
+    return fe
+
+
+def dead_load_vector(model) -> np.ndarray:
+    """Gravity, distributed and point forces at full load (ndof,) [N]."""
+    return model.mesh.scatter(element_dead_loads(model))
 
 
 class MomentLoads:
@@ -59,6 +79,20 @@ class MomentLoads:
     def __bool__(self) -> bool:
         return bool(self.items)
 
+    def element_forces(self, q: np.ndarray) -> np.ndarray:
+        """Generalized moment forces per element (E, 14) at full load."""
+        fe = np.zeros((self.mesh.element_count, 14))
+        gen, dgen = np.empty(4), np.empty((4, 4))
+        for pts, m, follower in self.items:
+            self._jet(pts, q, m, follower, gen, dgen)
+            fe[pts.element[0]] += pts.G[0, _ROTATION_ROWS].T @ gen
+        return fe
+
+    def _jet(self, pts, q, m, follower, gen, dgen) -> None:
+        y = point_z(pts, q)[0, _ROTATION_ROWS]
+        pole = self.mesh.poles[pts.element[0]]
+        (moment_follower_jet if follower else moment_dead_jet)(y, pole, m, gen, dgen)
+
     def evaluate(self, q: np.ndarray, with_jacobian: bool = True):
         """Generalized moment forces (ndof,) and d/dq (CSR or None) at full load."""
         n = self.mesh.dof_count
@@ -66,9 +100,7 @@ class MomentLoads:
         rows, cols, vals = [], [], []
         gen, dgen = np.empty(4), np.empty((4, 4))
         for pts, m, follower in self.items:
-            y = point_z(pts, q)[0, _ROTATION_ROWS]
-            pole = self.mesh.poles[pts.element[0]]
-            (moment_follower_jet if follower else moment_dead_jet)(y, pole, m, gen, dgen)
+            self._jet(pts, q, m, follower, gen, dgen)
             g = pts.G[0, _ROTATION_ROWS]  # (4, 14)
             dofs = pts.dofs[0]
             np.add.at(f, dofs, g.T @ gen)

@@ -81,6 +81,10 @@ class Mesh:
         # the paper's 3-2-1 chart: the pole is the reference iz of every element
         self.poles = np.tile([0.0, 0.0, 1.0], (n_elems, 1))
 
+    def scatter(self, element_vectors: np.ndarray) -> np.ndarray:
+        """Sum element vectors (E, 14) into a global vector (ndof,)."""
+        return np.bincount(self.element_dofs.ravel(), element_vectors.ravel(), minlength=self.dof_count)
+
     def element_at(self, rod_index: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Global element index and xi in [0, 1] of arc lengths s on a rod."""
         rod = self.model.rods[rod_index]

@@ -1,0 +1,695 @@
+"""The scene file's keys as one declarative table: name -> type, unit, default, meaning.
+
+`SCENE.convert(document)` checks a parsed TOML document against the table and returns plain
+Python values with every default filled in (vectors as tuples, angles still in the file's units).
+The first problem found raises `Invalid(path, reason)`; the loader turns it into a SceneError.
+`reference_markdown()` renders the same table as the key reference of docs/scene-format.md, so
+the documentation cannot drift from what the loader accepts.
+
+To add a key, add a Field to its Table; to add a kind of analysis, constraint, load, section or
+centerline, add a Table to the matching Tagged (and a builder in load.py).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import numbers
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from ..model.model import DOF_NAMES
+from ..solvers.static import StaticSettings
+
+Path = tuple  # of str (table keys) and int (array indices)
+
+
+class Invalid(Exception):
+    """One problem with a document: where (`path`, a key path) and what (`reason`)."""
+
+    def __init__(self, path: Path, reason: str):
+        super().__init__(reason)
+        self.path = tuple(path)
+        self.reason = reason
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
+
+
+def format_path(path: Path) -> str | None:
+    """A key path as the user would write it: rods.rope.section, constraints[0].at."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            text = part if _BARE_KEY.match(part) else _quote(part)
+            out += f".{text}" if out else text
+    return out or None
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _short_repr(value: Any, limit: int = 60) -> str:
+    try:
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, str):
+            text = _quote(value)
+        else:
+            text = repr(value)
+    except Exception:  # reprs of arbitrary objects (or ints past the digit limit) may fail
+        return f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def describe(value: Any) -> str:
+    """A value's TOML type and a short rendering of it, for "expected X, got Y" messages."""
+    if isinstance(value, bool):
+        kind = "boolean"
+    elif isinstance(value, numbers.Integral):
+        kind = "integer"
+    elif isinstance(value, numbers.Real):
+        kind = "float"
+    elif isinstance(value, str):
+        kind = "string"
+    elif isinstance(value, dict):
+        return "a table"
+    elif isinstance(value, (list, tuple)):
+        return f"an array of {len(value)} item{'s' if len(value) != 1 else ''}"
+    else:
+        return f"a value of type {type(value).__name__}"
+    return f"{kind} {_short_repr(value)}"
+
+
+def suggest(word: str, choices) -> str:
+    """' (did you mean 'x'?)' for the closest of `choices`, or ''."""
+    close = difflib.get_close_matches(word, [str(c) for c in choices], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def as_float(value: Any, path: Path) -> float:
+    """A TOML integer or float as a finite float."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise Invalid(path, f"expected a number, got {describe(value)}")
+    try:
+        number = float(value)
+    except (OverflowError, ValueError):
+        number = math.inf
+    if not math.isfinite(number):
+        raise Invalid(path, f"must be a finite number, got {_short_repr(value)}")
+    return number
+
+
+# ----------------------------------------------------------------------------- value types
+
+
+class Type:
+    """A kind of value: `convert` checks and converts it, `text` describes it for the docs."""
+
+    text = "value"
+
+    def convert(self, value: Any, path: Path) -> Any:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Number(Type):
+    """A finite number, optionally limited to (lower, upper) or [lower, upper]."""
+
+    lower: float | None = None
+    upper: float | None = None
+    closed: bool = False  # whether the bounds themselves are allowed
+
+    @property
+    def text(self) -> str:
+        if self.lower == 0 and self.upper is None:
+            return "number >= 0" if self.closed else "number > 0"
+        if self.lower is None and self.upper is None:
+            return "number"
+        lo, hi = "[" if self.closed else "(", "]" if self.closed else ")"
+        return f"number in {lo}{_g(self.lower, '-inf')}, {_g(self.upper, 'inf')}{hi}"
+
+    def convert(self, value, path):
+        number = as_float(value, path)
+        ok = True
+        if self.lower is not None:
+            ok &= number >= self.lower if self.closed else number > self.lower
+        if self.upper is not None:
+            ok &= number <= self.upper if self.closed else number < self.upper
+        if not ok:
+            if self.lower == 0 and self.upper is None:
+                rule = "a non-negative number" if self.closed else "a positive number"
+            else:
+                rule = f"a {self.text}"
+            raise Invalid(path, f"must be {rule}, got {_short_repr(value)}")
+        return number
+
+
+def _g(value: float | None, missing: str) -> str:
+    return missing if value is None else f"{value:g}"
+
+
+POSITIVE = Number(lower=0.0)
+NON_NEGATIVE = Number(lower=0.0, closed=True)
+FINITE = Number()
+
+
+@dataclass(frozen=True)
+class Integer(Type):
+    minimum: int = 1
+    maximum: int | None = None
+
+    @property
+    def text(self) -> str:
+        if self.maximum is None:
+            return f"integer >= {self.minimum}"
+        return f"integer in [{self.minimum}, {self.maximum}]"
+
+    def convert(self, value, path):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise Invalid(path, f"expected an integer, got {describe(value)}")
+        number = int(value)
+        if number < self.minimum or (self.maximum is not None and number > self.maximum):
+            raise Invalid(path, f"must be an {self.text}, got {_short_repr(value)}")
+        return number
+
+
+@dataclass(frozen=True)
+class Boolean(Type):
+    text = "boolean"
+
+    def convert(self, value, path):
+        if not isinstance(value, bool):
+            raise Invalid(path, f"expected a boolean (true or false), got {describe(value)}")
+        return value
+
+
+@dataclass(frozen=True)
+class String(Type):
+    """A string; with `name=True` an identifier (letters, digits, '_', '-')."""
+
+    name: bool = False
+
+    @property
+    def text(self) -> str:
+        return "name" if self.name else "string"
+
+    def convert(self, value, path):
+        if not isinstance(value, str):
+            raise Invalid(path, f"expected a string, got {describe(value)}")
+        if self.name:
+            check_name(value, path)
+        return value
+
+
+def check_name(value: str, path: Path) -> str:
+    if not NAME_PATTERN.match(value):
+        raise Invalid(path, f"{_quote(value)} is not a valid name: use letters, digits, '_' and '-', "
+                            "starting with a letter or '_'")
+    return value
+
+
+@dataclass(frozen=True)
+class Vector(Type):
+    """Three finite numbers [x, y, z]; `nonzero` rejects the zero vector."""
+
+    nonzero: bool = False
+
+    @property
+    def text(self) -> str:
+        return "non-zero [x, y, z]" if self.nonzero else "[x, y, z]"
+
+    def convert(self, value, path):
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise Invalid(path, f"expected an array of 3 numbers [x, y, z], got {describe(value)}")
+        vector = tuple(as_float(x, path + (i,)) for i, x in enumerate(value))
+        if self.nonzero and not any(vector):
+            raise Invalid(path, "must be a non-zero vector, got [0, 0, 0]")
+        return vector
+
+
+@dataclass(frozen=True)
+class PointList(Type):
+    minimum: int = 2
+
+    @property
+    def text(self) -> str:
+        return f"array of >= {self.minimum} [x, y, z]"
+
+    def convert(self, value, path):
+        if not isinstance(value, (list, tuple)) or len(value) < self.minimum:
+            raise Invalid(path, f"expected an array of at least {self.minimum} points [x, y, z], "
+                                f"got {describe(value)}")
+        return tuple(Vector().convert(p, path + (i,)) for i, p in enumerate(value))
+
+
+@dataclass(frozen=True)
+class Location(Type):
+    """Where along a rod: "start", "end" or an arc length [m] from the start."""
+
+    text = '"start", "end" or number >= 0'
+
+    def convert(self, value, path):
+        if isinstance(value, str):
+            if value in ("start", "end"):
+                return value
+            raise Invalid(path, f"expected \"start\", \"end\" or an arc length in m, got {describe(value)}"
+                                + suggest(value, ("start", "end")))
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise Invalid(path, f"expected \"start\", \"end\" or an arc length in m, got {describe(value)}")
+        return NON_NEGATIVE.convert(value, path)
+
+
+# ----------------------------------------------------------------------------- structure
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED = _Required()
+"""Default of a field that must be given."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of a table. `default` None means optional with no value (the model's default)."""
+
+    name: str
+    type: Any  # a Type or a structure (Table, Tagged, NamedTables, ArrayOf)
+    default: Any = REQUIRED
+    unit: str = ""
+    doc: str = ""
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A check across the keys of one table (after each key has been converted)."""
+
+    doc: str
+    check: Callable[[dict, Path], None]
+
+
+def exactly_one(*keys: str) -> Rule:
+    names = " and ".join(f"`{k}`" for k in keys)
+    quoted = " and ".join(repr(k) for k in keys)
+
+    def check(values: dict, path: Path) -> None:
+        given = [k for k in keys if values.get(k) is not None]
+        if not given:
+            raise Invalid(path, f"give one of {quoted}")
+        if len(given) > 1:
+            raise Invalid(path, f"give only one of {quoted}, not both" if len(keys) == 2
+                          else f"give only one of {quoted}")
+
+    return Rule(f"Give exactly one of {names}.", check)
+
+
+def at_least_one(*keys: str) -> Rule:
+    def check(values: dict, path: Path) -> None:
+        if all(values.get(k) is None for k in keys):
+            raise Invalid(path, f"give at least one of {', '.join(keys)}")
+
+    return Rule(f"Give at least one of {', '.join(f'`{k}`' for k in keys)}.", check)
+
+
+def less_than(small: str, large: str) -> Rule:
+    def check(values: dict, path: Path) -> None:
+        if not values[small] < values[large]:
+            raise Invalid(path + (small,), f"must be less than {large} ({values[large]:g}), "
+                                           f"got {values[small]:g}")
+
+    return Rule(f"`{small}` must be less than `{large}`.", check)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A TOML table with a fixed set of keys."""
+
+    fields: tuple[Field, ...]
+    doc: str = ""
+    rules: tuple[Rule, ...] = ()
+
+    text = "table"
+
+    def field(self, name: str) -> Field:
+        return next(f for f in self.fields if f.name == name)
+
+    def convert(self, value, path: Path = (), *, skip: tuple[str, ...] = ()):
+        if not isinstance(value, dict):
+            raise Invalid(path, f"expected a table, got {describe(value)}")
+        known = [f.name for f in self.fields] + list(skip)
+        for key in value:
+            if not isinstance(key, str):
+                raise Invalid(path, f"keys must be strings, got {describe(key)}")
+            if key not in known:
+                raise Invalid(path, f"unknown key {key!r}{suggest(key, known)}")
+        out = {}
+        for f in self.fields:
+            if f.name in value:
+                out[f.name] = f.type.convert(value[f.name], path + (f.name,))
+            elif f.required:
+                raise Invalid(path, f"missing required key {f.name!r}")
+            elif isinstance(f.type, (Table, Tagged)) and f.default is not None:
+                out[f.name] = f.type.convert(f.default, path + (f.name,))
+            else:
+                out[f.name] = f.default
+        for rule in self.rules:
+            rule.check(out, path)
+        return out
+
+
+@dataclass(frozen=True)
+class Tagged:
+    """A table whose `tag` key picks one of several variant tables (a section's shape, ...)."""
+
+    tag: str
+    variants: dict[str, Table]
+    doc: str = ""
+    default: str | None = None  # the variant taken when the tag is missing
+
+    text = "table"
+
+    def convert(self, value, path):
+        if not isinstance(value, dict):
+            raise Invalid(path, f"expected a table, got {describe(value)}")
+        choices = ", ".join(repr(v) for v in self.variants)
+        tag = value.get(self.tag, self.default)
+        if tag is None:
+            raise Invalid(path, f"missing required key {self.tag!r} (one of {choices})")
+        if not isinstance(tag, str):
+            raise Invalid(path + (self.tag,), f"expected a string (one of {choices}), got {describe(tag)}")
+        if tag not in self.variants:
+            raise Invalid(path + (self.tag,),
+                          f"unknown {self.tag} {tag!r}{suggest(tag, self.variants)}; valid: {choices}")
+        out = self.variants[tag].convert(value, path, skip=(self.tag,))
+        out[self.tag] = tag
+        return out
+
+
+@dataclass(frozen=True)
+class NamedTables:
+    """`[group.NAME]` tables: a table of named items, at least `minimum` of them."""
+
+    item: Table | Tagged
+    minimum: int = 1
+
+    text = "table of named tables"
+
+    def convert(self, value, path):
+        if not isinstance(value, dict):
+            raise Invalid(path, f"expected a table of named tables, got {describe(value)}")
+        if len(value) < self.minimum:
+            raise Invalid(path, f"needs at least {self.minimum} entr{'y' if self.minimum == 1 else 'ies'}")
+        out = {}
+        for name, item in value.items():
+            if not isinstance(name, str):
+                raise Invalid(path, f"keys must be strings, got {describe(name)}")
+            check_name(name, path + (name,))
+            out[name] = self.item.convert(item, path + (name,))
+        return out
+
+
+@dataclass(frozen=True)
+class ArrayOf:
+    """`[[group]]`: an array of tables."""
+
+    item: Table | Tagged
+
+    text = "array of tables"
+
+    def convert(self, value, path):
+        if not isinstance(value, (list, tuple)):
+            raise Invalid(path, f"expected an array of tables, got {describe(value)}")
+        return [self.item.convert(item, path + (i,)) for i, item in enumerate(value)]
+
+
+# ----------------------------------------------------------------------------- the scene
+
+_ROLL = Field("section_roll", FINITE, 0.0, "deg", "Turns the section (iy, iz) about the tangent.")
+
+
+def _rod_field(doc: str = "The rod, a name from `[rods]`.") -> Field:
+    return Field("rod", String(name=True), unit="", doc=doc)
+
+
+_AT = Field("at", Location(), unit="m", doc='Where on the rod: `"start"`, `"end"` or the arc length from the start.')
+
+MATERIAL = Table((
+    Field("youngs_modulus", POSITIVE, unit="Pa", doc="Young's modulus E."),
+    Field("poisson_ratio", Number(-1.0, 0.5), None, "-", "Poisson's ratio nu; sets G = E / (2 (1 + nu))."),
+    Field("shear_modulus", POSITIVE, None, "Pa", "Shear modulus G."),
+    Field("density", NON_NEGATIVE, unit="kg/m^3", doc="Mass density (gravity acts through it)."),
+), doc="An isotropic linear-elastic material.", rules=(exactly_one("poisson_ratio", "shear_modulus"),))
+
+SECTION = Tagged("shape", {
+    "circle": Table((Field("diameter", POSITIVE, unit="m", doc="Diameter."),), doc="Solid circle."),
+    "rectangle": Table((
+        Field("width", POSITIVE, unit="m", doc="Extent along the section's y axis iy."),
+        Field("height", POSITIVE, unit="m", doc="Extent along the section's z axis iz."),
+    ), doc="Solid rectangle (Saint-Venant torsion constant)."),
+    "tube": Table((
+        Field("outer_diameter", POSITIVE, unit="m", doc="Outer diameter."),
+        Field("inner_diameter", NON_NEGATIVE, unit="m", doc="Inner diameter (0 gives a solid circle)."),
+    ), doc="Hollow circle.", rules=(less_than("inner_diameter", "outer_diameter"),)),
+    "ellipse": Table((
+        Field("width", POSITIVE, unit="m", doc="Axis along the section's y axis iy."),
+        Field("height", POSITIVE, unit="m", doc="Axis along the section's z axis iz."),
+    ), doc="Solid ellipse."),
+}, doc="The cross section, picked by `shape`.")
+
+_UP = (0.0, 0.0, 1.0)
+CENTERLINE = Tagged("kind", {
+    "line": Table((
+        Field("start", Vector(), unit="m", doc="First point (s = 0)."),
+        Field("end", Vector(), unit="m", doc="Last point (s = length)."),
+        Field("up", Vector(nonzero=True), _UP, "-", "Section axis iz: `up` made normal to the line."),
+        _ROLL,
+    ), doc="Straight line."),
+    "arc": Table((
+        Field("start", Vector(), unit="m", doc="First point."),
+        Field("tangent", Vector(nonzero=True), unit="-", doc="Direction at the start; normal to `normal`."),
+        Field("normal", Vector(nonzero=True), unit="-",
+              doc="Axis the arc turns about (right-handed); the section axis iz."),
+        Field("radius", POSITIVE, unit="m", doc="Radius."),
+        Field("angle", POSITIVE, unit="deg", doc="Angle swept."),
+        _ROLL,
+    ), doc="Circular arc (open)."),
+    "circle": Table((
+        Field("center", Vector(), unit="m", doc="Center."),
+        Field("radius", POSITIVE, unit="m", doc="Radius."),
+        Field("normal", Vector(nonzero=True), unit="-",
+              doc="Axis the ring runs about (right-handed); the section axis iz."),
+        Field("start_direction", Vector(nonzero=True), unit="-",
+              doc="From the center toward s = 0 (made normal to `normal`)."),
+        _ROLL,
+    ), doc="Closed ring: a rod with no ends (at least 3 elements)."),
+    "helix": Table((
+        Field("center", Vector(), unit="m", doc="A point on the axis (the height of s = 0)."),
+        Field("axis", Vector(nonzero=True), unit="-", doc="Axis direction; the helix climbs along it."),
+        Field("radius", POSITIVE, unit="m", doc="Radius."),
+        Field("pitch", FINITE, unit="m", doc="Rise per turn; negative for a left-handed helix."),
+        Field("turns", POSITIVE, unit="-", doc="Number of turns (may be fractional)."),
+        Field("start_direction", Vector(nonzero=True), (1.0, 0.0, 0.0), "-",
+              doc="From the axis toward s = 0 (made normal to `axis`)."),
+        _ROLL,
+    ), doc="Helix (Frenet frame: iy toward the axis)."),
+    "curve": Table((
+        Field("points", PointList(), unit="m", doc="Points the curve passes through (a cubic spline)."),
+        Field("up", Vector(nonzero=True), _UP, "-", "Section axis iz: `up` made normal to the tangent."),
+        Field("closed", Boolean(), False, "-", "Join the last point to the first (a ring)."),
+        _ROLL,
+    ), doc="Smooth curve through points."),
+}, doc="The reference (unloaded) centerline, picked by `kind`.")
+
+MAX_ELEMENTS = 100_000
+
+ROD = Table((
+    Field("material", String(name=True), unit="", doc="A name from `[materials]`."),
+    Field("elements", Integer(1, MAX_ELEMENTS), unit="", doc="Number of equal elements."),
+    Field("section", SECTION, unit="", doc="Cross section (see below)."),
+    Field("centerline", CENTERLINE, unit="", doc="Reference centerline (see below)."),
+), doc="One rod: centerline, section, material and mesh.")
+
+_FIX_VALUES = Table(tuple(
+    Field(name, FINITE, None, unit, doc) for name, unit, doc in (
+        ("u", "m", "Displacement along ix."), ("v", "m", "Displacement along iy."),
+        ("w", "m", "Displacement along iz."), ("du", "-", "du/ds."), ("dv", "-", "dv/ds."),
+        ("dw", "-", "dw/ds."), ("phi", "rad", "Torsion angle (radians, unlike the other angles)."),
+    )
+), doc="Prescribed nodal unknowns, in the reference frame (ix, iy, iz) at the node.",
+    rules=(at_least_one(*DOF_NAMES),))
+
+CONSTRAINT = Tagged("kind", {
+    "pin": Table((
+        _rod_field(), _AT,
+        Field("position", Vector(), None, "m", "Where the point is held (default: where it is)."),
+    ), doc="Holds a point of the centerline; the rod turns freely about it."),
+    "clamp": Table((
+        _rod_field(), _AT,
+        Field("position", Vector(), None, "m", "Where the point is held (default: where it is)."),
+        Field("direction", Vector(nonzero=True), None, "-", "Held tangent direction (default: the reference tangent)."),
+        Field("roll", FINITE, 0.0, "deg", "Roll of the section about the held direction."),
+    ), doc="Holds a point, the tangent direction and the section's roll; axial stretch stays free."),
+    "fix": Table((
+        _rod_field(), Field("at", Location(), unit="m", doc="A node of the rod: `\"start\"`, `\"end\"` or its arc length."),
+        Field("values", _FIX_VALUES, unit="", doc="The prescribed unknowns (see below)."),
+    ), doc="Prescribes nodal unknowns directly."),
+    "joint": Table((
+        _rod_field("The first rod."), _AT,
+        Field("other", String(name=True), unit="", doc="The second rod."),
+        Field("other_at", Location(), unit="m", doc="Where on the second rod."),
+    ), doc="Socket joint: two points (of two rods, or of one) share their position."),
+}, doc="Constraints, picked by `kind`.")
+
+LOAD = Tagged("kind", {
+    "point_force": Table((
+        _rod_field(), _AT, Field("force", Vector(), unit="N", doc="Force, global components (dead)."),
+    ), doc="A dead force at a point."),
+    "point_moment": Table((
+        _rod_field(), _AT,
+        Field("moment", Vector(), unit="N m", doc="Moment, global components (in the reference configuration)."),
+        Field("follower", Boolean(), False, "-",
+              doc="false: about a fixed global axis; true: turns with the section."),
+    ), doc="A point moment."),
+    "distributed_force": Table((
+        _rod_field(), Field("force", Vector(), unit="N/m", doc="Force per unit length, global components (dead)."),
+    ), doc="A dead force per unit length along the whole rod."),
+}, doc="Loads, picked by `kind`; all grow together from 0 to full over the load steps.")
+
+_STATIC_DEFAULTS = StaticSettings()
+MAX_STEPS = 1_000_000
+
+ANALYSIS = Tagged("kind", {
+    "static": Table((
+        Field("load_steps", Integer(1, MAX_STEPS), _STATIC_DEFAULTS.load_steps, "",
+              "Equal load increments from 0 to the full loads (halved where Newton fails)."),
+        Field("max_iterations", Integer(1, 10_000), _STATIC_DEFAULTS.max_iterations, "",
+              "Newton iterations per load step before the step is cut."),
+        Field("tolerance", POSITIVE, _STATIC_DEFAULTS.residual_tolerance, "-",
+              "Convergence: residual norm relative to the load scale."),
+        Field("line_search", Boolean(), _STATIC_DEFAULTS.line_search, "-",
+              "Backtrack Newton steps that blow the residual up."),
+    ), doc="Static equilibrium by Newton's method with load stepping."),
+}, doc="What to compute, picked by `kind`.", default="static")
+
+PROBE = Table((_rod_field(), _AT), doc="A point whose final fields go into summary.json.")
+
+SCENE_TABLE = Table((
+    Field("name", String(name=True), None, "",
+          "Scene name (default: the file name without `.toml`); used in the default output folder."),
+    Field("gravity", Vector(), (0.0, 0.0, 0.0), "m/s^2", "Gravity acceleration, global components."),
+), doc="The scene as a whole.")
+
+OUTPUT = Table((
+    Field("dir", String(), None, "",
+          "Output folder (default `out/<scene name>`), relative to the working directory."),
+    Field("probes", ArrayOf(PROBE), [], "", "Points reported in summary.json."),
+), doc="Where results go.")
+
+SCENE = Table((
+    Field("scene", SCENE_TABLE, {}, "", "The scene as a whole."),
+    Field("materials", NamedTables(MATERIAL), unit="", doc="Materials by name."),
+    Field("rods", NamedTables(ROD), unit="", doc="Rods by name."),
+    Field("constraints", ArrayOf(CONSTRAINT), [], "", "Constraints."),
+    Field("loads", ArrayOf(LOAD), [], "", "Loads."),
+    Field("analysis", ANALYSIS, {}, "", "What to compute."),
+    Field("output", OUTPUT, {}, "", "Where results go."),
+), doc="A scene file.")
+
+
+# ----------------------------------------------------------------------------- documentation
+
+
+def _default_text(f: Field) -> str:
+    if f.required:
+        return "required"
+    if f.default is None or isinstance(f.type, (Table, Tagged, ArrayOf)):
+        return "-"
+    value = f.default
+    if isinstance(value, bool):
+        return f"`{'true' if value else 'false'}`"
+    if isinstance(value, tuple):
+        return "`[" + ", ".join(f"{x:g}" for x in value) + "]`"
+    if isinstance(value, float):
+        return f"`{value:g}`"
+    return f"`{value}`"
+
+
+def _type_text(kind) -> str:
+    if isinstance(kind, Tagged):
+        return "table"
+    return kind.text
+
+
+def _table_md(title: str, table: Table, intro: str = "", tag: tuple[str, str] | None = None) -> list[str]:
+    lines = [title, ""]
+    if table.doc or intro:
+        lines += [" ".join(x for x in (intro, table.doc) if x), ""]
+    lines += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
+    if tag is not None:
+        lines.append(f"| `{tag[0]}` | string | | required | `\"{tag[1]}\"` |")
+    for f in table.fields:
+        lines.append(f"| `{f.name}` | {_type_text(f.type)} | {f.unit} | {_default_text(f)} | {f.doc} |")
+    for rule in table.rules:
+        lines += ["", rule.doc]
+    return lines + [""]
+
+
+def _tagged_md(title: str, tagged: Tagged, level: str) -> list[str]:
+    lines = [title, "", tagged.doc, ""]
+    if tagged.default is not None:
+        lines += [f"`{tagged.tag}` defaults to `\"{tagged.default}\"`.", ""]
+    for name, table in tagged.variants.items():
+        lines += _table_md(f"{level} `{tagged.tag} = \"{name}\"`", table, tag=(tagged.tag, name))
+    return lines
+
+
+def reference_markdown() -> str:
+    """The key reference of docs/scene-format.md, generated from the schema."""
+    lines: list[str] = []
+    lines += _table_md("### `[scene]`", SCENE_TABLE)
+    lines += _table_md("### `[materials.NAME]`", MATERIAL)
+    lines += _table_md("### `[rods.NAME]`", ROD)
+    lines += _tagged_md("#### `section`", SECTION, "#####")
+    lines += _tagged_md("#### `centerline`", CENTERLINE, "#####")
+    lines += _tagged_md("### `[[constraints]]`", CONSTRAINT, "####")
+    lines += _table_md("#### `values` (of a fix)", _FIX_VALUES)
+    lines += _tagged_md("### `[[loads]]`", LOAD, "####")
+    lines += _tagged_md("### `[analysis]`", ANALYSIS, "####")
+    lines += _table_md("### `[output]`", OUTPUT)
+    lines += _table_md("#### `probes` (items of)", PROBE)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+BEGIN_MARK = "<!-- BEGIN KEY REFERENCE (generated by `python -m ropekit.scene.schema FILE`) -->"
+END_MARK = "<!-- END KEY REFERENCE -->"
+
+
+def update_reference(text: str) -> str:
+    """`text` with the block between the markers replaced by `reference_markdown()`."""
+    head, _, rest = text.partition(BEGIN_MARK)
+    _, _, tail = rest.partition(END_MARK)
+    return f"{head}{BEGIN_MARK}\n\n{reference_markdown()}\n{END_MARK}{tail}"
+
+
+if __name__ == "__main__":  # regenerate the reference block of a Markdown file in place
+    import sys
+
+    for target in sys.argv[1:]:
+        with open(target, encoding="utf-8") as fh:
+            old = fh.read()
+        if BEGIN_MARK not in old or END_MARK not in old:
+            sys.exit(f"{target}: no key reference markers")
+        with open(target, "w", encoding="utf-8") as fh:
+            fh.write(update_reference(old))
