@@ -57,8 +57,12 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
     return frame
 
 
-def constraint_rows(model, lam: float) -> list[Row]:
-    """All constraint rows of the model at load factor lam."""
+def constraint_rows(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[Row]:
+    """All constraint rows of the model at load factor lam and time [s] (for drivers).
+
+    A held roll angle is defined modulo 2 pi; with `near` (a state) it is taken on the branch
+    closest to that state's phi, so a spinning support winds the rod instead of jumping back.
+    """
     mesh = model.mesh
     rows: list[Row] = []
     for index, con in enumerate(model.constraints):
@@ -70,11 +74,15 @@ def constraint_rows(model, lam: float) -> list[Row]:
         t0, r0, dofs = pts.frames[0], pts.positions[0], pts.dofs[0]
         if isinstance(con, (Pin, Clamp)):
             target = r0 if con.position is None else np.asarray(con.position, dtype=float)
+            if con.motion is not None:
+                target = con.motion.position(time, target)
             d = t0 @ (lam * (target - r0))
             for c in range(3):
                 rows.append(Row(dofs, pts.H[0, c], d[c], tag))
         if isinstance(con, Clamp):
             held = _clamp_frame(con, t0)
+            if con.motion is not None:
+                held = con.motion.rotation(time).apply(held)
             rot = Rotation.from_matrix(held.T @ t0)  # held^T = R t0^T
             frame = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
             local = frame @ t0.T  # held frame in reference components, rows
@@ -83,6 +91,9 @@ def constraint_rows(model, lam: float) -> list[Row]:
             for n in (local[1], local[2]):
                 rows.append(Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag))
             phi = roll_angle(local[0:1], local[1:2], mesh.poles[pts.element[0]][None])[0]
+            if near is not None:
+                current = float(pts.G[0, 6] @ near[dofs])
+                phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
             rows.append(Row(dofs, pts.G[0, 6], phi, tag))
         if isinstance(con, Fix):
             node = rod.node_at(s)
@@ -101,11 +112,12 @@ def constraint_rows(model, lam: float) -> list[Row]:
     return rows
 
 
-def reduce(model, lam: float) -> Reduction:
-    """Null-space basis and particular solution of the model's constraints at load factor lam."""
+def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
+    """Null-space basis and particular solution of the constraints at load factor lam and time
+    (roll angles on the branch nearest the state `near`, see constraint_rows)."""
     n = model.mesh.dof_count
     rows = []
-    for row in constraint_rows(model, lam):  # keep only the DOFs a row really involves
+    for row in constraint_rows(model, lam, time, near):  # keep only the DOFs a row really involves
         live = np.abs(row.coefficients) > 1e-14 * max(np.abs(row.coefficients).max(), 1e-300)
         rows.append(row._replace(dofs=row.dofs[live], coefficients=row.coefficients[live]))
     parent = np.arange(n)
@@ -152,12 +164,16 @@ def reduce(model, lam: float) -> Reduction:
         for vec in vt[rank:]:
             keep = np.abs(vec) > 1e-14
             columns.append((int(dofs[0]), dofs[keep], vec[keep]))
-    for d in np.flatnonzero(~constrained):
-        columns.append((int(d), np.array([d]), np.ones(1)))
-    columns.sort(key=lambda col: col[0])
-    lengths = np.array([len(col[1]) for col in columns])
-    col_index = np.repeat(np.arange(len(columns)), lengths)
-    row_index = np.concatenate([col[1] for col in columns])
-    values = np.concatenate([col[2] for col in columns])
-    basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(columns)))
+    # free DOFs are identity columns; every column is ordered by its first DOF so that the
+    # reduced tangent keeps the band structure of the full one
+    free = np.flatnonzero(~constrained)
+    anchors = np.concatenate([free, np.array([c[0] for c in columns], dtype=int)])
+    order = np.argsort(anchors, kind="stable")
+    rank_of = np.empty(len(order), dtype=int)
+    rank_of[order] = np.arange(len(order))
+    lengths = np.array([len(c[1]) for c in columns], dtype=int)
+    row_index = np.concatenate([free] + [c[1] for c in columns]).astype(int)
+    col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
+    values = np.concatenate([np.ones(len(free))] + [c[2] for c in columns])
+    basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(order)))
     return Reduction(basis, particular)

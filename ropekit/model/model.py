@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import ModelError
+from .motion import Motion
 from .rod import Rod
 
 DOF_NAMES = ("u", "v", "w", "du", "dv", "dw", "phi")
@@ -67,11 +68,13 @@ class DistributedForce:
 
 @dataclass(frozen=True, eq=False)
 class Pin:
-    """The centerline point at `at` held at `position` [m] (default: where it is in the reference)."""
+    """The centerline point at `at` held at `position` [m] (default: where it is in the reference);
+    a `motion` (Spin or Keyframes) moves it over time."""
 
     rod: str
     at: str | float
     position: np.ndarray | None = None
+    motion: Motion | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +82,8 @@ class Clamp:
     """A pin plus the tangent direction and the section's roll at `at` (axial stretch stays free).
 
     `direction` (global, default the reference tangent) and `roll` [rad] about it set the held
-    frame; with both defaults the section keeps its reference orientation.
+    frame; with both defaults the section keeps its reference orientation. A `motion` turns the
+    held frame and moves the held point over time (a spinning hub, an animated handle).
     """
 
     rod: str
@@ -87,6 +91,7 @@ class Clamp:
     position: np.ndarray | None = None
     direction: np.ndarray | None = None
     roll: float = 0.0
+    motion: Motion | None = None
 
 
 @dataclass(frozen=True, eq=False)

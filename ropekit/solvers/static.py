@@ -1,8 +1,8 @@
 """Static equilibrium F_int(q) = lam R(q) by Newton's method with load stepping.
 
 Each load step projects the previous solution onto the constraints at the new load factor and
-iterates Newton on the reduced unknowns (q = q_p + Z y) with the exact tangent, a backtracking
-line search on the residual norm, and convergence on residual and increment. A step that fails
+iterates Newton on the reduced unknowns (q = q_p + Z y; `newton.py`) with the exact tangent, a
+safeguarding line search, and convergence on residual and increment. A step that fails
 is cut in half; below `min_step` the solve stops with a ConvergenceError that names the load
 factor and carries every converged step.
 """
@@ -19,7 +19,7 @@ from ..errors import ConvergenceError, ModelError
 from ..fem.assembly import Assembler
 from ..fem.loads import MomentLoads, dead_load_vector
 from ..trajectory import Trajectory
-from . import linear
+from .newton import solve_reduced
 
 
 @dataclass(frozen=True)
@@ -38,10 +38,6 @@ class StaticSettings:
             raise ModelError(f"load_steps must be a positive integer, got {self.load_steps!r}")
         if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             raise ModelError(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
-
-
-GROWTH_LIMIT = 1e8
-"""Residual growth over one Newton step beyond which the line search backtracks."""
 
 
 class StaticProblem:
@@ -75,59 +71,13 @@ class StaticProblem:
             ext = ext + lam * self.moments.evaluate(q, with_jacobian=False)[0]
         return float(np.linalg.norm(ext))
 
-def line_search(problem: StaticProblem, zt, q: np.ndarray, dq: np.ndarray, norm: float, lam: float) -> float:
-    """A safeguarding backtrack: the full Newton step unless it blows the residual up.
-
-    Slender rods legitimately raise the residual by orders of magnitude on the first step of a
-    load increment (the axial term spikes after a bending step) and then converge
-    quadratically, so a descent condition would throttle them; only non-finite residuals or a
-    growth beyond GROWTH_LIMIT are backtracked, by halving.
-    """
-    alpha = 1.0
-    for _ in range(8):
-        trial = float(np.linalg.norm(zt @ problem.residual(q + alpha * dq, lam)))
-        if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
-            return alpha
-        alpha *= 0.5
-    return alpha
-
-
-def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSettings):
+def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSettings, time: float = 0.0):
     """Newton iterations at a fixed load factor. Returns (q, stats) or raises ConvergenceError."""
-    red = reduce(problem.model, lam)
-    z = red.basis
-    zt = z.T.tocsr()
-    q = red.particular + z @ (zt @ (q - red.particular))
-    history = []
-    scale = None
-    for it in range(settings.max_iterations + 1):
-        r, k = problem.residual_and_tangent(q, lam)
-        rr = zt @ r
-        norm = float(np.linalg.norm(rr))
-        if scale is None:
-            # loads set the scale; a problem driven only by prescribed motion uses its first residual
-            scale = problem.load_norm(q, lam) or max(norm, 1e-300)
-        history.append(norm)
-        if norm <= settings.residual_tolerance * scale:
-            return q, {"iterations": it, "residuals": history}
-        if it == settings.max_iterations:
-            break
-        try:
-            dy = linear.solve(zt @ k @ z, -rr)
-        except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular factor
-            raise ConvergenceError(f"singular tangent at load factor {lam:.6g}: {exc}") from exc
-        if not np.all(np.isfinite(dy)):
-            raise ConvergenceError(f"singular tangent at load factor {lam:.6g}")
-        dq = z @ dy
-        alpha = line_search(problem, zt, q, dq, norm, lam) if settings.line_search else 1.0
-        q = q + alpha * dq
-        if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
-                norm <= 1e3 * settings.residual_tolerance * scale:
-            history.append(float(np.linalg.norm(zt @ problem.residual(q, lam))))
-            return q, {"iterations": it + 1, "residuals": history}
-    raise ConvergenceError(
-        f"Newton did not converge at load factor {lam:.6g} in {settings.max_iterations} iterations "
-        f"(residual {history[-1]:.3e}, scale {scale:.3e})"
+    red = reduce(problem.model, lam, time, near=q)
+    return solve_reduced(
+        lambda x: problem.residual_and_tangent(x, lam),
+        lambda x: problem.residual(x, lam),
+        red, q, settings, lambda x: problem.load_norm(x, lam), where=f"load factor {lam:.6g}",
     )
 
 

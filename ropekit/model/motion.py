@@ -1,0 +1,129 @@
+"""Prescribed rigid motions of supports (drivers): spins and keyframed poses.
+
+A motion maps time t [s] to a rigid pose: a rotation (scipy Rotation, applied to the held
+section frame) and the position [m] of the held point, with their first and second time
+derivatives available through finite differences of smooth interpolants. Supports stay affine
+in the unknowns at every time (DESIGN.md): only the right-hand side and the held directions
+change with t.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
+from scipy.spatial.transform import Rotation, RotationSpline, Slerp
+
+from ..errors import ModelError
+
+
+def _times(values, what: str) -> np.ndarray:
+    t = np.asarray(values, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ModelError(f"{what} must be at least two increasing finite times, got {values!r}")
+    return t
+
+
+@dataclass(frozen=True, eq=False)
+class Spin:
+    """Rotation about `axis` (global, through the held point) by angle(t) [rad].
+
+    Either a constant angular acceleration, omega(t) = omega0 + alpha t [rad/s, rad/s^2], or a
+    table of angular speeds `omega` at `times`, interpolated smoothly (PCHIP, no overshoot) and
+    integrated exactly. Before the first table time the speed is the first value.
+    """
+
+    axis: np.ndarray
+    omega0: float = 0.0
+    alpha: float = 0.0
+    times: np.ndarray | None = None
+    omega: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        axis = np.asarray(self.axis, dtype=float)
+        if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-12:
+            raise ModelError(f"spin axis must be a non-zero vector, got {self.axis!r}")
+        object.__setattr__(self, "axis", axis / np.linalg.norm(axis))
+        if (self.times is None) != (self.omega is None):
+            raise ModelError("a spin table needs both `times` and `omega`")
+        if self.times is not None:
+            t = _times(self.times, "spin times")
+            w = np.asarray(self.omega, dtype=float)
+            if w.shape != t.shape or not np.all(np.isfinite(w)):
+                raise ModelError("spin omega must have one finite speed per time")
+            speed = PchipInterpolator(t, w, extrapolate=True)
+            object.__setattr__(self, "_angle_table", speed.antiderivative())
+            object.__setattr__(self, "_t0", t[0])
+            object.__setattr__(self, "_w0", w[0])
+
+    def angle(self, t: float) -> float:
+        if self.times is None:
+            return self.omega0 * t + 0.5 * self.alpha * t * t
+        if t <= self._t0:
+            return self._w0 * (t - self._t0) + 0.0
+        return float(self._angle_table(t) - self._angle_table(self._t0))
+
+    def rotation(self, t: float) -> Rotation:
+        return Rotation.from_rotvec(self.axis * self.angle(t))
+
+    def position(self, t: float, rest: np.ndarray) -> np.ndarray:
+        return rest
+
+
+@dataclass(frozen=True, eq=False)
+class Keyframes:
+    """A keyframed pose: `positions` (K, 3) [m, global] of the held point and `rotations` (K, 4)
+    quaternions [w, x, y, z] applied to its reference frame, at `times` (K,) [s].
+
+    `interpolation` "linear" (piecewise linear, slerp) or "smooth" (cubic spline, C2 rotation
+    spline). Either list may be omitted: the point stays put, or the frame keeps its rest
+    orientation. Before the first and after the last time the pose holds.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray | None = None
+    rotations: np.ndarray | None = None
+    interpolation: str = "smooth"
+
+    def __post_init__(self) -> None:
+        t = _times(self.times, "keyframe times")
+        object.__setattr__(self, "times", t)
+        if self.interpolation not in ("linear", "smooth"):
+            raise ModelError(f"keyframe interpolation must be 'linear' or 'smooth', got {self.interpolation!r}")
+        if self.positions is None and self.rotations is None:
+            raise ModelError("keyframes need `positions`, `rotations` or both")
+        if self.positions is not None:
+            p = np.asarray(self.positions, dtype=float)
+            if p.shape != (len(t), 3) or not np.all(np.isfinite(p)):
+                raise ModelError(f"keyframe positions must be {len(t)} points [x, y, z]")
+            object.__setattr__(self, "positions", p)
+            interp = CubicSpline(t, p, bc_type="clamped") if self.interpolation == "smooth" else None
+            object.__setattr__(self, "_position_spline", interp)
+        if self.rotations is not None:
+            wxyz = np.asarray(self.rotations, dtype=float)
+            if wxyz.shape != (len(t), 4) or not np.all(np.isfinite(wxyz)) or np.any(np.linalg.norm(wxyz, axis=1) < 1e-12):
+                raise ModelError(f"keyframe rotations must be {len(t)} non-zero quaternions [w, x, y, z]")
+            rots = Rotation.from_quat(wxyz[:, [1, 2, 3, 0]])
+            interp = RotationSpline(t, rots) if self.interpolation == "smooth" else Slerp(t, rots)
+            object.__setattr__(self, "rotations", wxyz)
+            object.__setattr__(self, "_rotation_interp", interp)
+
+    def _clamp_time(self, t: float) -> float:
+        return float(np.clip(t, self.times[0], self.times[-1]))
+
+    def rotation(self, t: float) -> Rotation:
+        if self.rotations is None:
+            return Rotation.identity()
+        return self._rotation_interp([self._clamp_time(t)])[0]
+
+    def position(self, t: float, rest: np.ndarray) -> np.ndarray:
+        if self.positions is None:
+            return rest
+        tc = self._clamp_time(t)
+        if self._position_spline is not None:
+            return self._position_spline(tc)
+        return np.array([np.interp(tc, self.times, self.positions[:, c]) for c in range(3)])
+
+
+Motion = Spin | Keyframes

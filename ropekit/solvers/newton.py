@@ -1,0 +1,82 @@
+"""Newton's method on the affine space of the constraints, q = q_p + Z y, with an exact tangent.
+
+Shared by the static and dynamic solvers: they supply the residual and its tangent in the full
+unknowns, and this module iterates on the reduced unknowns y.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..constraints import Reduction
+from ..errors import ConvergenceError
+from . import linear
+
+GROWTH_LIMIT = 1e8
+"""Residual growth over one Newton step beyond which the line search backtracks."""
+
+
+def line_search(residual: Callable, zt, q: np.ndarray, dq: np.ndarray, norm: float) -> float:
+    """A safeguarding backtrack: the full Newton step unless it blows the residual up.
+
+    Slender rods legitimately raise the residual by orders of magnitude on the first step of a
+    load increment (the axial term spikes after a bending step) and then converge
+    quadratically, so a descent condition would throttle them; only non-finite residuals or a
+    growth beyond GROWTH_LIMIT are backtracked, by halving.
+    """
+    alpha = 1.0
+    for _ in range(8):
+        trial = float(np.linalg.norm(zt @ residual(q + alpha * dq)))
+        if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
+            return alpha
+        alpha *= 0.5
+    return alpha
+
+
+def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
+                  q: np.ndarray, settings, load_norm: Callable, where: str):
+    """Newton from q (projected onto the constraints) until the reduced residual is below
+    `settings.residual_tolerance` times the load scale, or the increment is at round-off.
+
+    `settings` provides max_iterations, residual_tolerance, increment_tolerance, line_search.
+    Returns (q, {"iterations", "residuals"}) or raises ConvergenceError naming `where`.
+    """
+    z = reduction.basis
+    zt = z.T.tocsr()
+    q = reduction.particular + z @ (zt @ (q - reduction.particular))
+    history: list[float] = []
+    scale = None
+    for it in range(settings.max_iterations + 1):
+        r, k = residual_and_tangent(q)
+        rr = zt @ r
+        norm = float(np.linalg.norm(rr))
+        if not np.isfinite(norm):
+            break
+        if scale is None:
+            # loads set the scale; a problem driven only by prescribed motion uses its first residual
+            scale = load_norm(q) or max(norm, 1e-300)
+        history.append(norm)
+        if norm <= settings.residual_tolerance * scale:
+            return q, {"iterations": it, "residuals": history}
+        if it == settings.max_iterations:
+            break
+        try:
+            dy = linear.solve(zt @ k @ z, -rr)
+        except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular factor
+            raise ConvergenceError(f"singular tangent at {where}: {exc}") from exc
+        if not np.all(np.isfinite(dy)):
+            raise ConvergenceError(f"singular tangent at {where}")
+        dq = z @ dy
+        alpha = line_search(residual, zt, q, dq, norm) if settings.line_search else 1.0
+        q = q + alpha * dq
+        if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
+                norm <= 1e3 * settings.residual_tolerance * scale:
+            history.append(float(np.linalg.norm(zt @ residual(q))))
+            return q, {"iterations": it + 1, "residuals": history}
+    last = f"{history[-1]:.3e}" if history else "non-finite"
+    raise ConvergenceError(
+        f"Newton did not converge at {where} in {settings.max_iterations} iterations "
+        f"(residual {last}, scale {scale if scale is not None else float('nan'):.3e})"
+    )
