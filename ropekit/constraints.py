@@ -57,123 +57,174 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
     return frame
 
 
-def constraint_rows(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[Row]:
-    """All constraint rows of the model at load factor lam and time [s] (for drivers).
+class _Item(NamedTuple):
+    """Per-constraint data computed once: where it acts and the operators there."""
 
-    A held roll angle is defined modulo 2 pi; with `near` (a state) it is taken on the branch
-    closest to that state's phi, so a spinning support winds the rod instead of jumping back.
-    """
-    mesh = model.mesh
-    rows: list[Row] = []
-    for index, con in enumerate(model.constraints):
-        tag = f"constraints[{index}] ({type(con).__name__.lower()} on {con.rod!r})"
-        i = model.rod_index(con.rod)
-        rod = model.rods[i]
-        s = rod.arc_length(con.at)
-        pts = mesh.rod_points(i, s)
-        t0, r0, dofs = pts.frames[0], pts.positions[0], pts.dofs[0]
-        if isinstance(con, (Pin, Clamp)):
-            target = r0 if con.position is None else np.asarray(con.position, dtype=float)
-            if con.motion is not None:
-                target = con.motion.position(time, target)
-            d = t0 @ (lam * (target - r0))
-            for c in range(3):
-                rows.append(Row(dofs, pts.H[0, c], d[c], tag))
-        if isinstance(con, Clamp):
-            held = _clamp_frame(con, t0)
-            if con.motion is not None:
-                held = con.motion.rotation(time).apply(held)
-            rot = Rotation.from_matrix(held.T @ t0)  # held^T = R t0^T
-            frame = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
-            local = frame @ t0.T  # held frame in reference components, rows
-            g_a = pts.G[0, 0:3]
-            # tangent direction: a . n = 0 for the two section axes of the held frame
-            for n in (local[1], local[2]):
-                rows.append(Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag))
-            phi = roll_angle(local[0:1], local[1:2], mesh.poles[pts.element[0]][None])[0]
-            if near is not None:
-                current = float(pts.G[0, 6] @ near[dofs])
-                phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
-            rows.append(Row(dofs, pts.G[0, 6], phi, tag))
-        if isinstance(con, Fix):
-            node = rod.node_at(s)
-            nd = mesh.node_dofs(i, node)
-            for name, value in con.values.items():
-                rows.append(Row(nd[DOF_NAMES.index(name): DOF_NAMES.index(name) + 1], np.ones(1), lam * float(value), tag))
-        if isinstance(con, Joint):
-            j = model.rod_index(con.other)
-            other = mesh.rod_points(j, model.rods[j].arc_length(con.other_at))
-            gap = other.positions[0] - r0
-            a = t0.T @ pts.H[0]
-            b = other.frames[0].T @ other.H[0]
-            both = np.concatenate([dofs, other.dofs[0]])
-            for c in range(3):
-                rows.append(Row(both, np.concatenate([a[c], -b[c]]), lam * gap[c], tag))
-    return rows
+    constraint: object
+    tag: str
+    points: object  # mesh Points at the constrained arc length (one point)
+    node_dofs: np.ndarray | None  # for Fix
+    other: object  # Points on the other rod, for Joint
+    dofs: np.ndarray  # every DOF any of its rows may involve
+
+
+class ConstraintSystem:
+    """The affine constraints of a model, evaluated at (load factor, time) and eliminated."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+        mesh = model.mesh
+        items = []
+        for index, con in enumerate(model.constraints):
+            tag = f"constraints[{index}] ({type(con).__name__.lower()} on {con.rod!r})"
+            i = model.rod_index(con.rod)
+            rod = model.rods[i]
+            pts = mesh.rod_points(i, rod.arc_length(con.at))
+            node_dofs = other = None
+            if isinstance(con, Fix):
+                node_dofs = mesh.node_dofs(i, rod.node_at(rod.arc_length(con.at)))
+                dofs = node_dofs[[DOF_NAMES.index(name) for name in con.values]]
+            elif isinstance(con, Joint):
+                j = model.rod_index(con.other)
+                other = mesh.rod_points(j, model.rods[j].arc_length(con.other_at))
+                dofs = np.concatenate([pts.dofs[0][np.any(pts.H[0] != 0, axis=0)],
+                                       other.dofs[0][np.any(other.H[0] != 0, axis=0)]])
+            else:
+                rows = pts.H[0] if isinstance(con, Pin) else np.vstack([pts.H[0], pts.G[0, [0, 1, 2, 6]]])
+                dofs = pts.dofs[0][np.any(rows != 0, axis=0)]
+            items.append(_Item(con, tag, pts, node_dofs, other, np.unique(dofs)))
+        self.items = items
+        self.moving = any(getattr(it.constraint, "motion", None) is not None for it in items)
+        self.blocks = self._blocks(mesh.dof_count)
+        self._cache: dict = {}
+
+    def _blocks(self, n: int) -> list[tuple[np.ndarray, list[int]]]:
+        """Groups of constraints that share DOFs: (DOFs, item indices), fixed for the model."""
+        parent = np.arange(n)
+
+        def find(x: int) -> int:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        for it in self.items:
+            for d in it.dofs[1:]:
+                ra, rb = find(int(it.dofs[0])), find(int(d))
+                if ra != rb:
+                    parent[max(ra, rb)] = min(ra, rb)
+        groups: dict[int, list[int]] = {}
+        for k, it in enumerate(self.items):
+            if len(it.dofs):
+                groups.setdefault(find(int(it.dofs[0])), []).append(k)
+        return [(np.unique(np.concatenate([self.items[k].dofs for k in ks])), ks) for ks in groups.values()]
+
+    def rows(self, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[list[Row]]:
+        """Rows of every constraint at load factor lam and time [s] (for drivers).
+
+        A held roll angle is defined modulo 2 pi; with `near` (a state) it is taken on the
+        branch closest to that state's phi, so a spinning support winds the rod instead of
+        jumping back.
+        """
+        pole_of = self.model.mesh.poles
+        out = []
+        for it in self.items:
+            con, pts, tag = it.constraint, it.points, it.tag
+            t0, r0, dofs = pts.frames[0], pts.positions[0], pts.dofs[0]
+            rows: list[Row] = []
+            if isinstance(con, (Pin, Clamp)):
+                target = r0 if con.position is None else np.asarray(con.position, dtype=float)
+                if con.motion is not None:
+                    target = con.motion.position(time, target)
+                d = t0 @ (lam * (target - r0))
+                rows += [Row(dofs, pts.H[0, c], d[c], tag) for c in range(3)]
+            if isinstance(con, Clamp):
+                held = _clamp_frame(con, t0)
+                if con.motion is not None:
+                    held = con.motion.rotation(time).apply(held)
+                rot = Rotation.from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
+                frame = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
+                local = frame @ t0.T  # held frame in reference components, rows
+                g_a = pts.G[0, 0:3]
+                # tangent direction: a . n = 0 for the two section axes of the held frame
+                rows += [Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag) for n in (local[1], local[2])]
+                phi = roll_angle(local[0:1], local[1:2], pole_of[pts.element[0]][None])[0]
+                if near is not None:
+                    current = float(pts.G[0, 6] @ near[dofs])
+                    phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
+                rows.append(Row(dofs, pts.G[0, 6], phi, tag))
+            if isinstance(con, Fix):
+                for name, value in con.values.items():
+                    k = DOF_NAMES.index(name)
+                    rows.append(Row(it.node_dofs[k: k + 1], np.ones(1), lam * float(value), tag))
+            if isinstance(con, Joint):
+                other = it.other
+                gap = other.positions[0] - r0
+                a, b = t0.T @ pts.H[0], other.frames[0].T @ other.H[0]
+                both = np.concatenate([dofs, other.dofs[0]])
+                rows += [Row(both, np.concatenate([a[c], -b[c]]), lam * gap[c], tag) for c in range(3)]
+            out.append(rows)
+        return out
+
+    def reduce(self, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
+        """Null-space basis and particular solution at load factor lam and time (roll angles on
+        the branch nearest the state `near`). Cached by lam when no support moves."""
+        key = lam if not self.moving else None
+        if key is not None and key in self._cache:
+            return self._cache[key]
+        red = self._reduce(self.rows(lam, time, near))
+        if key is not None:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = red
+        return red
+
+    def _reduce(self, rows_per_item: list[list[Row]]) -> Reduction:
+        n = self.model.mesh.dof_count
+        particular = np.zeros(n)
+        constrained = np.zeros(n, dtype=bool)
+        anchors, row_parts, value_parts, lengths = [], [], [], []
+        for dofs, members in self.blocks:
+            where = {int(d): k for k, d in enumerate(dofs)}
+            block_rows = [r for k in members for r in rows_per_item[k]]
+            c = np.zeros((len(block_rows), len(dofs)))
+            rhs = np.array([r.value for r in block_rows])
+            for k, r in enumerate(block_rows):
+                for d, coef in zip(r.dofs, r.coefficients):
+                    if coef != 0.0:
+                        c[k, where[int(d)]] += coef
+            u, sv, vt = np.linalg.svd(c)
+            rank = int(np.sum(sv > 1e-10 * sv[0])) if sv.size and sv[0] > 0 else 0
+            qs = vt[:rank].T @ ((u[:, :rank].T @ rhs) / sv[:rank])
+            if np.linalg.norm(c @ qs - rhs) > 1e-8 * (1.0 + np.linalg.norm(rhs)):
+                sources = sorted({r.source for r in block_rows})
+                raise ConstraintError(f"conflicting constraints: {', '.join(sources)}")
+            particular[dofs] = qs
+            constrained[dofs] = True
+            for vec in vt[rank:]:
+                keep = np.abs(vec) > 1e-14
+                anchors.append(int(dofs[0]))
+                row_parts.append(dofs[keep])
+                value_parts.append(vec[keep])
+                lengths.append(int(keep.sum()))
+        # free DOFs are identity columns; every column is ordered by its first DOF so that the
+        # reduced tangent keeps the band structure of the full one
+        free = np.flatnonzero(~constrained)
+        order = np.argsort(np.concatenate([free, np.array(anchors, dtype=int)]), kind="stable")
+        rank_of = np.empty(len(order), dtype=int)
+        rank_of[order] = np.arange(len(order))
+        row_index = np.concatenate([free] + row_parts).astype(int)
+        col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
+        values = np.concatenate([np.ones(len(free))] + value_parts)
+        basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(order)))
+        return Reduction(basis, particular)
+
+
+def constraint_rows(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[Row]:
+    """All constraint rows of the model at load factor lam and time [s], flattened."""
+    return [r for rows in model.constraint_system.rows(lam, time, near) for r in rows]
 
 
 def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
-    """Null-space basis and particular solution of the constraints at load factor lam and time
-    (roll angles on the branch nearest the state `near`, see constraint_rows)."""
-    n = model.mesh.dof_count
-    rows = []
-    for row in constraint_rows(model, lam, time, near):  # keep only the DOFs a row really involves
-        live = np.abs(row.coefficients) > 1e-14 * max(np.abs(row.coefficients).max(), 1e-300)
-        rows.append(row._replace(dofs=row.dofs[live], coefficients=row.coefficients[live]))
-    parent = np.arange(n)
-
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for row in rows:
-        for d in row.dofs[1:]:
-            ra, rb = find(int(row.dofs[0])), find(int(d))
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-    blocks: dict[int, list[Row]] = {}
-    for row in rows:
-        if len(row.dofs) == 0:
-            if abs(row.value) > 1e-12:
-                raise ConstraintError(f"{row.source}: constraint cannot be met")
-            continue
-        blocks.setdefault(find(int(row.dofs[0])), []).append(row)
-
-    particular = np.zeros(n)
-    constrained = np.zeros(n, dtype=bool)
-    # columns of the basis: (anchor DOF for ordering, dof indices, values)
-    columns: list[tuple[int, np.ndarray, np.ndarray]] = []
-    for block_rows in blocks.values():
-        dofs = np.unique(np.concatenate([r.dofs for r in block_rows]))
-        where = {d: k for k, d in enumerate(dofs)}
-        c = np.zeros((len(block_rows), len(dofs)))
-        rhs = np.array([r.value for r in block_rows])
-        for k, r in enumerate(block_rows):
-            for d, coef in zip(r.dofs, r.coefficients):
-                c[k, where[d]] += coef
-        u, sv, vt = np.linalg.svd(c)
-        rank = int(np.sum(sv > 1e-10 * sv[0]))
-        qs = vt[:rank].T @ ((u[:, :rank].T @ rhs) / sv[:rank])
-        if np.linalg.norm(c @ qs - rhs) > 1e-8 * (1.0 + np.linalg.norm(rhs)):
-            sources = sorted({r.source for r in block_rows})
-            raise ConstraintError(f"conflicting constraints: {', '.join(sources)}")
-        particular[dofs] = qs
-        constrained[dofs] = True
-        for vec in vt[rank:]:
-            keep = np.abs(vec) > 1e-14
-            columns.append((int(dofs[0]), dofs[keep], vec[keep]))
-    # free DOFs are identity columns; every column is ordered by its first DOF so that the
-    # reduced tangent keeps the band structure of the full one
-    free = np.flatnonzero(~constrained)
-    anchors = np.concatenate([free, np.array([c[0] for c in columns], dtype=int)])
-    order = np.argsort(anchors, kind="stable")
-    rank_of = np.empty(len(order), dtype=int)
-    rank_of[order] = np.arange(len(order))
-    lengths = np.array([len(c[1]) for c in columns], dtype=int)
-    row_index = np.concatenate([free] + [c[1] for c in columns]).astype(int)
-    col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
-    values = np.concatenate([np.ones(len(free))] + [c[2] for c in columns])
-    basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(order)))
-    return Reduction(basis, particular)
+    """Null-space basis and particular solution of the model's constraints (see ConstraintSystem)."""
+    return model.constraint_system.reduce(lam, time, near)

@@ -25,6 +25,9 @@ class Trajectory:
     message: str = ""
     wall_seconds: float = 0.0
     load_factor: np.ndarray | None = None
+    qdot: np.ndarray | None = None  # (T, ndof) rates, dynamics only
+    qddot: np.ndarray | None = None  # (T, ndof) accelerations, dynamics only
+    series: dict = field(default_factory=dict)  # per-sample scalars, e.g. "energy/kinetic" (T,)
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, dtype=float)
@@ -45,7 +48,8 @@ class Trajectory:
         i = self.model.rod_index(rod)
         r = self.model.rods[i]
         s = r.node_s if s is None else s
-        return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]))
+        accel = None if self.qddot is None else self.qddot[frame]
+        return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]), accel)
 
     def node_fields(self, rod: str) -> list[Fields]:
         """Fields at the nodes of a rod, one per time sample."""
@@ -54,6 +58,10 @@ class Trajectory:
     def arrays(self) -> dict[str, np.ndarray]:
         """The result.npz contents: time, q, and per rod s, positions, frames, forces, moments."""
         out = {"time": np.asarray(self.time, dtype=float), "q": np.asarray(self.q)}
+        for key in ("qdot", "qddot"):
+            if getattr(self, key) is not None:
+                out[key] = np.asarray(getattr(self, key))
+        out.update({key: np.asarray(value) for key, value in self.series.items()})
         for rod in self.model.rods:
             per_step = self.node_fields(rod.name)
             out[f"{rod.name}/s"] = rod.node_s

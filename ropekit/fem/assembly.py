@@ -52,11 +52,14 @@ class Assembler:
         _, fe, _ = self.element_blocks(q, tangent=False)
         return self.mesh.scatter(fe)
 
+    def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
+        """Sum element blocks (E, 14, 14) into a global CSR matrix of the mesh's pattern."""
+        n = self.mesh.dof_count
+        data = np.empty(len(self._rows))
+        _scatter(self._target, np.ascontiguousarray(blocks).ravel(), data)
+        return sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))
+
     def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
         """Internal force (ndof,) and exact tangent stiffness (CSR)."""
         _, fe, ke = self.element_blocks(q, tangent=True)
-        n = self.mesh.dof_count
-        f = self.mesh.scatter(fe)
-        data = np.empty(len(self._rows))
-        _scatter(self._target, ke.ravel(), data)
-        return f, sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))
+        return self.mesh.scatter(fe), self.matrix(ke)

@@ -43,62 +43,85 @@ def _point_energy_jet(z, k, p, stiff, grad, hess):
     return psi
 
 
+@njit(cache=True, nogil=True)
+def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+    """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
+    n_q = weights.shape[1]
+    qe = np.empty(14)
+    for j in range(14):
+        qe[j] = q[element_dofs[e, j]]
+    z = np.empty(8)
+    grad = np.empty(8)
+    hess = np.empty((8, 8))
+    hg = np.empty((8, 14))
+    f = np.zeros(14)
+    kk = np.zeros((14, 14))
+    en = 0.0
+    for iq in range(n_q):
+        g = G[e, iq]
+        for i in range(8):
+            acc = 0.0
+            for j in range(14):
+                acc += g[i, j] * qe[j]
+            z[i] = acc
+        z[0] += 1.0
+        w = weights[e, iq]
+        en += w * _point_energy_jet(z, kq[e, iq], poles[e], stiffness[e], grad, hess)
+        for j in range(14):
+            acc = 0.0
+            for i in range(8):
+                acc += g[i, j] * grad[i]
+            f[j] += w * acc
+        if with_tangent:
+            for i in range(8):
+                for j in range(14):
+                    acc = 0.0
+                    for m in range(8):
+                        acc += hess[i, m] * g[m, j]
+                    hg[i, j] = acc
+            for a in range(14):
+                for b in range(a, 14):
+                    acc = 0.0
+                    for i in range(8):
+                        acc += g[i, a] * hg[i, b]
+                    kk[a, b] += w * acc
+    fe[e] = f
+    if with_tangent:
+        for a in range(14):
+            for b in range(a, 14):
+                ke[e, a, b] = kk[a, b]
+                ke[e, b, a] = kk[a, b]
+    return en
+
+
 @njit(parallel=True, cache=True, nogil=True)
+def _elements_parallel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+    energy = np.zeros(weights.shape[0])
+    for e in prange(weights.shape[0]):
+        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
+    return energy
+
+
+@njit(cache=True, nogil=True)
+def _elements_serial(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+    energy = np.zeros(weights.shape[0])
+    for e in range(weights.shape[0]):
+        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
+    return energy
+
+
+PARALLEL_ELEMENTS = 400
+"""Below this many elements the thread start-up costs more than it saves."""
+
+
 def element_forces(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     """Element energies (E,), forces fe (E, 14) and tangents ke (E, 14, 14), in place.
 
     G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3),
     poles (E, 3) in reference components, stiffness (E, 4) = (EA, GJ, EI2, EI3).
     """
-    n_el, n_q = weights.shape
-    energy = np.zeros(n_el)
-    for e in prange(n_el):
-        qe = np.empty(14)
-        for j in range(14):
-            qe[j] = q[element_dofs[e, j]]
-        z = np.empty(8)
-        grad = np.empty(8)
-        hess = np.empty((8, 8))
-        hg = np.empty((8, 14))
-        f = np.zeros(14)
-        kk = np.zeros((14, 14))
-        en = 0.0
-        for iq in range(n_q):
-            g = G[e, iq]
-            for i in range(8):
-                acc = 0.0
-                for j in range(14):
-                    acc += g[i, j] * qe[j]
-                z[i] = acc
-            z[0] += 1.0
-            w = weights[e, iq]
-            en += w * _point_energy_jet(z, kq[e, iq], poles[e], stiffness[e], grad, hess)
-            for j in range(14):
-                acc = 0.0
-                for i in range(8):
-                    acc += g[i, j] * grad[i]
-                f[j] += w * acc
-            if with_tangent:
-                for i in range(8):
-                    for j in range(14):
-                        acc = 0.0
-                        for m in range(8):
-                            acc += hess[i, m] * g[m, j]
-                        hg[i, j] = acc
-                for a in range(14):
-                    for b in range(a, 14):
-                        acc = 0.0
-                        for i in range(8):
-                            acc += g[i, a] * hg[i, b]
-                        kk[a, b] += w * acc
-        energy[e] = en
-        fe[e] = f
-        if with_tangent:
-            for a in range(14):
-                for b in range(a, 14):
-                    ke[e, a, b] = kk[a, b]
-                    ke[e, b, a] = kk[a, b]
-    return energy
+    kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
+    return kernel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
 
 
 @njit(cache=True, nogil=True)

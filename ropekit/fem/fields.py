@@ -9,7 +9,8 @@ components oscillates inside an element (the membrane-locking mechanism), so EA 
 axially stiff rod is noisy although the displacements converge. The element's nodal residual
 (internal minus external generalized forces) conjugate to a pure translation of its first node
 is exactly the section force there; inside the element the static balance dF/ds + f = 0 with
-the dead loads carries it along. The value at a point load is its left limit F(s-).
+the dead loads (and, in dynamics, the inertia forces -m r'') carries it along. The value at a
+point load is its left limit F(s-).
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ import numpy as np
 
 from .element import element_forces, point_strains, section_frames
 from .loads import MomentLoads, distributed_per_length, element_dead_loads, point_forces
+from .mass import element_mass
 from .mesh import Points, point_z
-from .shape import skew
+from .shape import gauss, skew
 
 
 class Fields(NamedTuple):
@@ -59,8 +61,9 @@ class FieldSampler:
         # translation of an element's first node: delta d = T0 dx, delta d' = -k x delta d
         self._start_frames = starts.frames
         self._start_skew = skew(starts.curvatures)
+        self._mass = None
 
-    def start_forces(self, q: np.ndarray, load_factor: float) -> np.ndarray:
+    def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None) -> np.ndarray:
         """Section force (E, 3) [N], global, at the first node of every element."""
         m = self.mesh
         fe = np.zeros((m.element_count, 14))
@@ -69,12 +72,30 @@ class FieldSampler:
         residual = fe - load_factor * self.dead
         if self.moments:
             residual -= load_factor * self.moments.element_forces(q)
+        if acceleration is not None:
+            if self._mass is None:
+                self._mass = element_mass(m)
+            residual += np.einsum("eij,ej->ei", self._mass, acceleration[m.element_dofs])
         g_d, g_slope = residual[:, 0:3], residual[:, 3:6]
         local = g_d + np.einsum("eij,ej->ei", self._start_skew, g_slope)
         return -np.einsum("eji,ej->ei", self._start_frames, local)
 
-    def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0) -> Fields:
-        """All fields of one rod at arc lengths s [m] in the state q at `load_factor`."""
+    def inertia_integral(self, pts: Points, acceleration: np.ndarray) -> np.ndarray:
+        """int from the element's start to s of m r'' ds (n, 3) [N], global, by 5-point Gauss."""
+        m = self.mesh
+        xg, wg = gauss(5)
+        n = len(pts.s)
+        e = np.repeat(pts.element, 5)
+        sub = m.points(e, (pts.xi[:, None] * xg[None, :]).ravel())
+        accel = np.einsum("nij,nj->ni", sub.H, acceleration[sub.dofs])
+        accel = np.einsum("nji,nj->ni", sub.frames, accel).reshape(n, 5, 3)
+        length = (pts.xi * m.element_length[pts.element])[:, None]
+        return m.mass_per_length[pts.element][:, None] * length * np.einsum("q,nqc->nc", wg, accel)
+
+    def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0,
+               acceleration: np.ndarray | None = None) -> Fields:
+        """All fields of one rod at arc lengths s [m] in the state q at `load_factor`, with the
+        inertia of `acceleration` (ndof,) in the force balance when given."""
         m = self.mesh
         s = np.atleast_1d(np.asarray(s, dtype=float))
         pts = m.rod_points(rod_index, s)
@@ -84,7 +105,10 @@ class FieldSampler:
         strains = eps - np.concatenate([np.zeros((len(s), 1)), pts.curvatures], axis=1)
         moments = m.stiffness[pts.element, 1:4] * strains[:, 1:4]
         along = pts.s - m.element_s0[pts.element]
-        force = self.start_forces(q, load_factor)[pts.element] - load_factor * along[:, None] * self.per_length[pts.element]
+        force = self.start_forces(q, load_factor, acceleration)[pts.element]
+        force -= load_factor * along[:, None] * self.per_length[pts.element]
+        if acceleration is not None:
+            force += self.inertia_integral(pts, acceleration)
         for element, s_load, value in self.point_forces:
             passed = (pts.element == element) & (s_load < pts.s)
             force[passed] -= load_factor * value

@@ -60,15 +60,17 @@ class Mesh:
         self.element_dofs = (7 * self.connectivity[:, :, None] + np.arange(7)).reshape(-1, 14)
 
         # material and section stiffness per element: (EA, GJ, EI2, EI3) of Eq. 13b
-        stiff, mass = [], []
+        stiff, mass, spin = [], [], []
         for rod in model.rods:
             m, sec = rod.material, rod.section
             row = [m.youngs_modulus * sec.area, m.shear_modulus * sec.torsion_constant,
                    m.youngs_modulus * sec.i2, m.youngs_modulus * sec.i3]
             stiff.append(np.tile(row, (rod.elements, 1)))
             mass.append(np.full(rod.elements, m.density * sec.area))
+            spin.append(np.full(rod.elements, m.density * (sec.i2 + sec.i3)))
         self.stiffness = np.concatenate(stiff)  # (E, 4)
         self.mass_per_length = np.concatenate(mass)  # (E,) [kg/m]
+        self.torsional_inertia = np.concatenate(spin)  # (E,) [kg m]
 
         xg, wg = gauss(QUADRATURE_ORDER)
         e = np.repeat(np.arange(n_elems), len(xg))

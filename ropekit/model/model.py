@@ -113,6 +113,39 @@ class Joint:
     other_at: str | float
 
 
+@dataclass(frozen=True)
+class Damping:
+    """Rayleigh damping C = alpha M + beta K: alpha [1/s] (mass), beta [s] (stiffness)."""
+
+    alpha: float = 0.0
+    beta: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("alpha", "beta"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
+                raise ModelError(f"damping {key} must be a non-negative number, got {v!r}")
+
+    @classmethod
+    def from_ratios(cls, ratios, frequencies) -> "Damping":
+        """alpha, beta giving damping ratios (zeta1, zeta2) at frequencies (f1, f2) [Hz]:
+        zeta = alpha / (2 omega) + beta omega / 2."""
+        z = np.asarray(ratios, dtype=float)
+        f = np.asarray(frequencies, dtype=float)
+        if z.shape != (2,) or f.shape != (2,) or np.any(z < 0) or np.any(f <= 0) or f[0] == f[1]:
+            raise ModelError("damping ratios need two non-negative ratios at two distinct positive frequencies")
+        w = 2.0 * np.pi * f
+        a = np.array([[1.0 / (2.0 * w[0]), w[0] / 2.0], [1.0 / (2.0 * w[1]), w[1] / 2.0]])
+        alpha, beta = np.linalg.solve(a, z)
+        if alpha < 0 or beta < 0:
+            raise ModelError("these damping ratios need a negative Rayleigh coefficient; choose others")
+        return cls(float(alpha), float(beta))
+
+    @property
+    def active(self) -> bool:
+        return self.alpha > 0 or self.beta > 0
+
+
 Load = PointForce | PointMoment | DistributedForce
 Constraint = Pin | Clamp | Fix | Joint
 
@@ -126,6 +159,7 @@ class Model:
     loads: tuple = ()
     gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     name: str = "scene"
+    damping: Damping = field(default_factory=Damping)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rods", tuple(self.rods))
@@ -157,6 +191,13 @@ class Model:
 
     def rod_index(self, name: str) -> int:
         return self.rods.index(self.rod(name))
+
+    @cached_property
+    def constraint_system(self):
+        """The constraints as affine equations with their elimination, built once."""
+        from ..constraints import ConstraintSystem
+
+        return ConstraintSystem(self)
 
     @cached_property
     def mesh(self):

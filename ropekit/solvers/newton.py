@@ -18,21 +18,27 @@ GROWTH_LIMIT = 1e8
 """Residual growth over one Newton step beyond which the line search backtracks."""
 
 
-def line_search(residual: Callable, zt, q: np.ndarray, dq: np.ndarray, norm: float) -> float:
+def line_search(residual_and_tangent: Callable, residual: Callable, zt, q: np.ndarray,
+                dq: np.ndarray, norm: float):
     """A safeguarding backtrack: the full Newton step unless it blows the residual up.
 
     Slender rods legitimately raise the residual by orders of magnitude on the first step of a
     load increment (the axial term spikes after a bending step) and then converge
     quadratically, so a descent condition would throttle them; only non-finite residuals or a
-    growth beyond GROWTH_LIMIT are backtracked, by halving.
+    growth beyond GROWTH_LIMIT are backtracked, by halving. Returns (alpha, (r, K) at the
+    accepted point, or None when it backtracked) so the full step costs no extra assembly.
     """
-    alpha = 1.0
-    for _ in range(8):
+    r, k = residual_and_tangent(q + dq)
+    trial = float(np.linalg.norm(zt @ r))
+    if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
+        return 1.0, (r, k)
+    alpha = 0.5
+    for _ in range(7):
         trial = float(np.linalg.norm(zt @ residual(q + alpha * dq)))
         if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
-            return alpha
+            break
         alpha *= 0.5
-    return alpha
+    return alpha, None
 
 
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
@@ -48,8 +54,9 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     q = reduction.particular + z @ (zt @ (q - reduction.particular))
     history: list[float] = []
     scale = None
+    evaluated = None
     for it in range(settings.max_iterations + 1):
-        r, k = residual_and_tangent(q)
+        r, k = evaluated if evaluated is not None else residual_and_tangent(q)
         rr = zt @ r
         norm = float(np.linalg.norm(rr))
         if not np.isfinite(norm):
@@ -69,11 +76,15 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         if not np.all(np.isfinite(dy)):
             raise ConvergenceError(f"singular tangent at {where}")
         dq = z @ dy
-        alpha = line_search(residual, zt, q, dq, norm) if settings.line_search else 1.0
+        if settings.line_search:
+            alpha, evaluated = line_search(residual_and_tangent, residual, zt, q, dq, norm)
+        else:
+            alpha, evaluated = 1.0, None
         q = q + alpha * dq
         if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
                 norm <= 1e3 * settings.residual_tolerance * scale:
-            history.append(float(np.linalg.norm(zt @ residual(q))))
+            r_final = evaluated[0] if evaluated is not None else residual(q)
+            history.append(float(np.linalg.norm(zt @ r_final)))
             return q, {"iterations": it + 1, "residuals": history}
     last = f"{history[-1]:.3e}" if history else "non-finite"
     raise ConvergenceError(
