@@ -2,17 +2,19 @@
 
 from .errors import ConstraintError, ConvergenceError, ModelError, RopekitError, SceneError
 from .model import (
-    Arc, Circle, Clamp, Curve, DistributedForce, Fix, Helix, Joint, Line, Material, Model, Pin,
-    PointForce, PointMoment, Rod, circle, ellipse, rectangle, tube,
+    Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line,
+    Material, Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
 )
+from .solvers.dynamic import DynamicSettings, solve_dynamic
 from .solvers.static import StaticSettings, solve_static
 from .trajectory import Trajectory
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Arc", "Circle", "Clamp", "ConstraintError", "ConvergenceError", "Curve", "DistributedForce",
-    "Fix", "Helix", "Joint", "Line", "Material", "Model", "ModelError", "Pin", "PointForce",
-    "PointMoment", "Rod", "RopekitError", "SceneError", "StaticSettings", "Trajectory", "circle",
-    "ellipse", "rectangle", "solve_static", "tube",
+    "Arc", "Circle", "Clamp", "ConstraintError", "ConvergenceError", "Curve", "Damping",
+    "DistributedForce", "DynamicSettings", "Fix", "Helix", "Joint", "Keyframes", "Line", "Material",
+    "Model", "ModelError", "Pin", "PointForce", "PointMoment", "Rod", "RopekitError", "SceneError",
+    "Spin", "StaticSettings", "Trajectory", "circle", "ellipse", "rectangle", "solve_dynamic",
+    "solve_static", "tube",
 ]

@@ -72,7 +72,7 @@ def emit(name, args, outputs, doc):
     repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
     printer = PythonCodePrinter({"standard": "python3"})
     lines = [
-        "@njit(cache=True, fastmath=False, nogil=True)",
+        "@njit(cache=True, nogil=True, error_model=\"numpy\")",
         f"def {name}({', '.join(args)}):",
         f'    """{doc}"""',
     ]

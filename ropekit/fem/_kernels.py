@@ -8,7 +8,7 @@ from math import cos, sin, sqrt
 from numba import njit
 
 
-@njit(cache=True, fastmath=False, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def strain_jet(z, k, p, eps, jac, hess):
     """Strains (e, rho1, rho2, rho3) at a point, their gradient (4, 8) and the upper triangle of their Hessians (4, 8, 8) with respect to z = (a, a', phi, phi'). Eq. 3, 5-6."""
     z0, z1, z2, z3, z4, z5, z6, z7 = z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]
@@ -589,7 +589,7 @@ def strain_jet(z, k, p, eps, jac, hess):
     hess[3, 7, 7] = 0
 
 
-@njit(cache=True, fastmath=False, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def moment_dead_jet(y, p, m, gen, dgen):
     """Generalized force (4,) of a dead point moment on a node's (a1, a2, a3, phi) and its Jacobian (4, 4). m: moment in reference components (dead) or section components (follower). Virtual rotations of Eq. 9."""
     y0, y1, y2, y3 = y[0], y[1], y[2], y[3]
@@ -788,7 +788,7 @@ def moment_dead_jet(y, p, m, gen, dgen):
     dgen[3, 3] = 0
 
 
-@njit(cache=True, fastmath=False, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def moment_follower_jet(y, p, m, gen, dgen):
     """Generalized force (4,) of a follower point moment on a node's (a1, a2, a3, phi) and its Jacobian (4, 4). m: moment in reference components (dead) or section components (follower). Virtual rotations of Eq. 9."""
     y0, y1, y2, y3 = y[0], y[1], y[2], y[3]

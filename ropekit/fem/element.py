@@ -17,7 +17,7 @@ from numba import njit, prange
 from ._kernels import strain_jet
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _point_energy_jet(z, k, p, stiff, grad, hess):
     """psi and, when `grad` is not empty, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point."""
     eps = np.empty(4)
@@ -43,7 +43,7 @@ def _point_energy_jet(z, k, p, stiff, grad, hess):
     return psi
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
     n_q = weights.shape[1]
@@ -94,7 +94,7 @@ def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_
     return en
 
 
-@njit(parallel=True, cache=True, nogil=True)
+@njit(parallel=True, cache=True, nogil=True, error_model="numpy")
 def _elements_parallel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     for e in prange(weights.shape[0]):
@@ -102,7 +102,7 @@ def _elements_parallel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke
     return energy
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _elements_serial(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     for e in range(weights.shape[0]):
@@ -124,7 +124,7 @@ def element_forces(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, wi
     return kernel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def point_strains(z, k, p):
     """Strains (n, 4) = (e, rho1, rho2, rho3) and their z-gradients (n, 4, 8) at points."""
     n = z.shape[0]

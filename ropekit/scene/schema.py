@@ -16,19 +16,19 @@ import difflib
 import math
 import numbers
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..model.model import DOF_NAMES
 from ..solvers.static import StaticSettings
 
-Path = tuple  # of str (table keys) and int (array indices)
+KeyPath = tuple  # of str (table keys) and int (array indices)
 
 
 class Invalid(Exception):
     """One problem with a document: where (`path`, a key path) and what (`reason`)."""
 
-    def __init__(self, path: Path, reason: str):
+    def __init__(self, path: KeyPath, reason: str):
         super().__init__(reason)
         self.path = tuple(path)
         self.reason = reason
@@ -38,7 +38,7 @@ _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 
 
-def format_path(path: Path) -> str | None:
+def format_path(path: KeyPath) -> str | None:
     """A key path as the user would write it: rods.rope.section, constraints[0].at."""
     out = ""
     for part in path:
@@ -92,7 +92,7 @@ def suggest(word: str, choices) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def as_float(value: Any, path: Path) -> float:
+def as_float(value: Any, path: KeyPath) -> float:
     """A TOML integer or float as a finite float."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise Invalid(path, f"expected a number, got {describe(value)}")
@@ -113,7 +113,7 @@ class Type:
 
     text = "value"
 
-    def convert(self, value: Any, path: Path) -> Any:  # pragma: no cover - abstract
+    def convert(self, value: Any, path: KeyPath) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -207,7 +207,7 @@ class String(Type):
         return value
 
 
-def check_name(value: str, path: Path) -> str:
+def check_name(value: str, path: KeyPath) -> str:
     if not NAME_PATTERN.match(value):
         raise Invalid(path, f"{_quote(value)} is not a valid name: use letters, digits, '_' and '-', "
                             "starting with a letter or '_'")
@@ -297,14 +297,14 @@ class Rule:
     """A check across the keys of one table (after each key has been converted)."""
 
     doc: str
-    check: Callable[[dict, Path], None]
+    check: Callable[[dict, KeyPath], None]
 
 
 def exactly_one(*keys: str) -> Rule:
     names = " and ".join(f"`{k}`" for k in keys)
     quoted = " and ".join(repr(k) for k in keys)
 
-    def check(values: dict, path: Path) -> None:
+    def check(values: dict, path: KeyPath) -> None:
         given = [k for k in keys if values.get(k) is not None]
         if not given:
             raise Invalid(path, f"give one of {quoted}")
@@ -316,7 +316,7 @@ def exactly_one(*keys: str) -> Rule:
 
 
 def at_least_one(*keys: str) -> Rule:
-    def check(values: dict, path: Path) -> None:
+    def check(values: dict, path: KeyPath) -> None:
         if all(values.get(k) is None for k in keys):
             raise Invalid(path, f"give at least one of {', '.join(keys)}")
 
@@ -324,7 +324,7 @@ def at_least_one(*keys: str) -> Rule:
 
 
 def less_than(small: str, large: str) -> Rule:
-    def check(values: dict, path: Path) -> None:
+    def check(values: dict, path: KeyPath) -> None:
         if not values[small] < values[large]:
             raise Invalid(path + (small,), f"must be less than {large} ({values[large]:g}), "
                                            f"got {values[small]:g}")
@@ -342,10 +342,7 @@ class Table:
 
     text = "table"
 
-    def field(self, name: str) -> Field:
-        return next(f for f in self.fields if f.name == name)
-
-    def convert(self, value, path: Path = (), *, skip: tuple[str, ...] = ()):
+    def convert(self, value, path: KeyPath = (), *, skip: tuple[str, ...] = ()):
         if not isinstance(value, dict):
             raise Invalid(path, f"expected a table, got {describe(value)}")
         known = [f.name for f in self.fields] + list(skip)
@@ -384,8 +381,8 @@ class Tagged:
         if not isinstance(value, dict):
             raise Invalid(path, f"expected a table, got {describe(value)}")
         choices = ", ".join(repr(v) for v in self.variants)
-        tag = value.get(self.tag, self.default)
-        if tag is None:
+        tag = value[self.tag] if self.tag in value else self.default
+        if self.tag not in value and tag is None:
             raise Invalid(path, f"missing required key {self.tag!r} (one of {choices})")
         if not isinstance(tag, str):
             raise Invalid(path + (self.tag,), f"expected a string (one of {choices}), got {describe(tag)}")
@@ -512,7 +509,7 @@ CENTERLINE = Tagged("kind", {
     ), doc="Smooth curve through points."),
 }, doc="The reference (unloaded) centerline, picked by `kind`.")
 
-MAX_ELEMENTS = 100_000
+MAX_ELEMENTS = 10_000
 
 ROD = Table((
     Field("material", String(name=True), unit="", doc="A name from `[materials]`."),
@@ -542,7 +539,8 @@ CONSTRAINT = Tagged("kind", {
         Field("roll", FINITE, 0.0, "deg", "Roll of the section about the held direction."),
     ), doc="Holds a point, the tangent direction and the section's roll; axial stretch stays free."),
     "fix": Table((
-        _rod_field(), Field("at", Location(), unit="m", doc="A node of the rod: `\"start\"`, `\"end\"` or its arc length."),
+        _rod_field(),
+        Field("at", Location(), unit="m", doc='A node of the rod: `"start"`, `"end"` or its arc length.'),
         Field("values", _FIX_VALUES, unit="", doc="The prescribed unknowns (see below)."),
     ), doc="Prescribes nodal unknowns directly."),
     "joint": Table((
@@ -598,14 +596,14 @@ OUTPUT = Table((
 ), doc="Where results go.")
 
 SCENE = Table((
-    Field("scene", SCENE_TABLE, {}, "", "The scene as a whole."),
-    Field("materials", NamedTables(MATERIAL), unit="", doc="Materials by name."),
-    Field("rods", NamedTables(ROD), unit="", doc="Rods by name."),
-    Field("constraints", ArrayOf(CONSTRAINT), [], "", "Constraints."),
-    Field("loads", ArrayOf(LOAD), [], "", "Loads."),
-    Field("analysis", ANALYSIS, {}, "", "What to compute."),
-    Field("output", OUTPUT, {}, "", "Where results go."),
-), doc="A scene file.")
+    Field("scene", SCENE_TABLE, {}, "", "`[scene]`: name and gravity."),
+    Field("materials", NamedTables(MATERIAL), unit="", doc="`[materials.NAME]`: materials by name."),
+    Field("rods", NamedTables(ROD), unit="", doc="`[rods.NAME]`: rods by name."),
+    Field("constraints", ArrayOf(CONSTRAINT), [], "", "`[[constraints]]`: how the rods are held."),
+    Field("loads", ArrayOf(LOAD), [], "", "`[[loads]]`: forces and moments."),
+    Field("analysis", ANALYSIS, {}, "", "`[analysis]`: what to compute (default: static)."),
+    Field("output", OUTPUT, {}, "", "`[output]`: where results go."),
+), doc="Only `[materials]` and `[rods]` are required.")
 
 
 # ----------------------------------------------------------------------------- documentation
@@ -614,6 +612,8 @@ SCENE = Table((
 def _default_text(f: Field) -> str:
     if f.required:
         return "required"
+    if f.default == []:
+        return "`[]`"
     if f.default is None or isinstance(f.type, (Table, Tagged, ArrayOf)):
         return "-"
     value = f.default
@@ -632,13 +632,14 @@ def _type_text(kind) -> str:
     return kind.text
 
 
-def _table_md(title: str, table: Table, intro: str = "", tag: tuple[str, str] | None = None) -> list[str]:
+def _table_md(title: str, table: Table, tag: tuple[str, str, str] | None = None) -> list[str]:
     lines = [title, ""]
-    if table.doc or intro:
-        lines += [" ".join(x for x in (intro, table.doc) if x), ""]
+    if table.doc:
+        lines += [table.doc, ""]
     lines += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
     if tag is not None:
-        lines.append(f"| `{tag[0]}` | string | | required | `\"{tag[1]}\"` |")
+        key, value, default = tag
+        lines.append(f"| `{key}` | string | | {default} | `\"{value}\"` |")
     for f in table.fields:
         lines.append(f"| `{f.name}` | {_type_text(f.type)} | {f.unit} | {_default_text(f)} | {f.doc} |")
     for rule in table.rules:
@@ -651,13 +652,15 @@ def _tagged_md(title: str, tagged: Tagged, level: str) -> list[str]:
     if tagged.default is not None:
         lines += [f"`{tagged.tag}` defaults to `\"{tagged.default}\"`.", ""]
     for name, table in tagged.variants.items():
-        lines += _table_md(f"{level} `{tagged.tag} = \"{name}\"`", table, tag=(tagged.tag, name))
+        default = f'`"{name}"`' if name == tagged.default else "required"
+        lines += _table_md(f"{level} `{tagged.tag} = \"{name}\"`", table, tag=(tagged.tag, name, default))
     return lines
 
 
 def reference_markdown() -> str:
     """The key reference of docs/scene-format.md, generated from the schema."""
     lines: list[str] = []
+    lines += _table_md("### The tables of a scene file", SCENE)
     lines += _table_md("### `[scene]`", SCENE_TABLE)
     lines += _table_md("### `[materials.NAME]`", MATERIAL)
     lines += _table_md("### `[rods.NAME]`", ROD)
@@ -672,24 +675,22 @@ def reference_markdown() -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
-BEGIN_MARK = "<!-- BEGIN KEY REFERENCE (generated by `python -m ropekit.scene.schema FILE`) -->"
+BEGIN_MARK = "<!-- BEGIN KEY REFERENCE (generated from ropekit/scene/schema.py by write_reference) -->"
 END_MARK = "<!-- END KEY REFERENCE -->"
 
 
 def update_reference(text: str) -> str:
     """`text` with the block between the markers replaced by `reference_markdown()`."""
+    if BEGIN_MARK not in text or END_MARK not in text:
+        raise ValueError("no key reference markers in the text")
     head, _, rest = text.partition(BEGIN_MARK)
     _, _, tail = rest.partition(END_MARK)
     return f"{head}{BEGIN_MARK}\n\n{reference_markdown()}\n{END_MARK}{tail}"
 
 
-if __name__ == "__main__":  # regenerate the reference block of a Markdown file in place
-    import sys
-
-    for target in sys.argv[1:]:
-        with open(target, encoding="utf-8") as fh:
-            old = fh.read()
-        if BEGIN_MARK not in old or END_MARK not in old:
-            sys.exit(f"{target}: no key reference markers")
-        with open(target, "w", encoding="utf-8") as fh:
-            fh.write(update_reference(old))
+def write_reference(path: str = "docs/scene-format.md") -> None:
+    """Regenerate the key reference of a Markdown file in place."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(update_reference(text))

@@ -95,6 +95,8 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
     lam, step = 0.0, 1.0 / settings.load_steps
     while lam < 1.0 - 1e-12:
         target = min(1.0, lam + step)
+        if 1.0 - target < 1e-9 * step:  # land on the full load exactly
+            target = 1.0
         try:
             q_new, info = newton(problem, q, target, settings)
         except ConvergenceError as exc:

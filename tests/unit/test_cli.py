@@ -1,0 +1,186 @@
+"""The command line (in subprocesses, as a user runs it) and run_scene's outputs."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ropekit.errors import ConvergenceError
+from ropekit.run import run_scene
+from ropekit.scene import scene_from_dict
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = ROOT / "assets" / "scenes"
+
+GOOD = """\
+[scene]
+name = "tiny"
+
+[materials.steel]
+youngs_modulus = 200e9
+poisson_ratio = 0.3
+density = 7850
+
+[rods.beam]
+material = "steel"
+elements = 4
+section = { shape = "circle", diameter = 0.01 }
+centerline = { kind = "line", start = [0, 0, 0], end = [1, 0, 0] }
+
+[[constraints]]
+kind = "clamp"
+rod = "beam"
+at = "start"
+
+[[loads]]
+kind = "point_force"
+rod = "beam"
+at = "end"
+force = [0, 0, -10]
+
+[analysis]
+load_steps = 2
+
+[output]
+probes = [{ rod = "beam", at = "end" }]
+"""
+
+
+def ropekit(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "ropekit", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def assert_one_error_line(proc: subprocess.CompletedProcess, *fragments: str) -> None:
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("ropekit: error: "), lines[0]
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+@pytest.fixture
+def good_scene(tmp_path: Path) -> Path:
+    path = tmp_path / "tiny.toml"
+    path.write_text(GOOD)
+    return path
+
+
+@pytest.mark.parametrize("text, fragments", [
+    (GOOD.replace("youngs_modulus", "youngs_modulos"),
+     ["bad.toml: materials.steel: unknown key 'youngs_modulos' (did you mean 'youngs_modulus'?)"]),
+    (GOOD.replace("diameter = 0.01", "diameter = -1"),
+     ["bad.toml: rods.beam.section.diameter: must be a positive number, got -1"]),
+    (GOOD.replace('at = "end"\nforce', 'at = 2.5\nforce'), ["bad.toml: loads[0].at:", "lies outside rod 'beam'"]),
+    (GOOD.replace("[analysis]", "[analysis\n"), ["bad.toml: invalid TOML:", "line"]),
+])
+def test_bad_scene_is_one_line_and_writes_nothing(tmp_path, text, fragments):
+    (tmp_path / "bad.toml").write_text(text)
+    proc = ropekit("run", "bad.toml", "-o", "results", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert_one_error_line(proc, *fragments)
+    proc = ropekit("run", "bad.toml", cwd=tmp_path)  # the default output folder
+    assert proc.returncode == 2
+    assert not (tmp_path / "results").exists() and not (tmp_path / "out").exists()
+
+
+def test_missing_file(tmp_path):
+    proc = ropekit("check", "nope.toml", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert_one_error_line(proc, "nope.toml: no such file")
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert ropekit(cwd=tmp_path).returncode == 2
+    assert ropekit("run", cwd=tmp_path).returncode == 2
+    assert ropekit("frobnicate", "x.toml", cwd=tmp_path).returncode == 2
+
+
+def test_check_prints_one_ok_line(tmp_path, good_scene):
+    proc = ropekit("check", good_scene.name, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [
+        "OK tiny.toml: scene 'tiny': 1 rod, 4 elements, 35 DOFs, 1 constraint, 1 load, static analysis"]
+    assert proc.stderr == ""
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_writes_the_outputs(tmp_path, good_scene):
+    proc = ropekit("run", good_scene.name, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "out" / "tiny"  # the default output folder, from the working directory
+    assert "load factor 1.0000" in proc.stdout and str(Path("out") / "tiny") in proc.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["scene"] == "tiny" and summary["message"] == ""
+    assert [s["load_factor"] for s in summary["steps"]] == pytest.approx([0.0, 0.5, 1.0])
+    (probe,) = summary["probes"]
+    assert probe["rod"] == "beam" and probe["at"] == "end" and probe["s"] == 1.0
+    assert np.shape(probe["frame"]) == (3, 3) and len(probe["strains"]) == 4
+    with np.load(out / "result.npz") as result:
+        assert result["time"][-1] == pytest.approx(1.0)
+        assert result["beam/positions"].shape == (3, 5, 3)
+        np.testing.assert_allclose(result["beam/positions"][-1, -1], probe["position"])
+    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "summary.json"]  # no temporary files
+
+
+def test_run_quiet_and_output_option(tmp_path, good_scene):
+    proc = ropekit("run", good_scene.name, "-o", "elsewhere", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "" and proc.stderr == ""
+    assert (tmp_path / "elsewhere" / "result.npz").exists()
+    assert not (tmp_path / "out").exists()
+
+
+def test_solver_failure_exits_1_with_partial_results(tmp_path, good_scene):
+    text = GOOD.replace("load_steps = 2", "load_steps = 2\nmax_iterations = 1\ntolerance = 1e-14")
+    good_scene.write_text(text)
+    proc = ropekit("run", good_scene.name, "-o", "failed", cwd=tmp_path)
+    assert proc.returncode == 1
+    assert_one_error_line(proc, "static solve failed")
+    summary = json.loads((tmp_path / "failed" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "did not converge" in summary["message"]
+    assert summary["result"] == "result.npz" and summary["load_factor"] == 0.0
+    with np.load(tmp_path / "failed" / "result.npz") as result:
+        assert result["time"].tolist() == [0.0]
+
+
+def test_console_script(tmp_path, good_scene):
+    script = shutil.which("ropekit", path=os.path.dirname(sys.executable))
+    if script is None:
+        pytest.skip("the ropekit console script is not installed in this environment")
+    proc = subprocess.run([script, "check", good_scene.name], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.startswith("OK tiny.toml")
+
+
+# ----------------------------------------------------------------------------- run_scene in-process
+
+
+def test_run_scene_in_process(tmp_path):
+    scene = scene_from_dict(tomllib.loads(GOOD), source="tiny.toml")
+    calls = []
+    trajectory = run_scene(scene, tmp_path / "a", progress=lambda lam, info: calls.append(lam))
+    assert calls == pytest.approx([0.5, 1.0])
+    assert trajectory.status == "completed"
+    assert (tmp_path / "a" / "result.npz").exists() and (tmp_path / "a" / "summary.json").exists()
+
+
+def test_run_scene_failure_replaces_a_stale_summary(tmp_path):
+    doc = tomllib.loads(GOOD)
+    run_scene(scene_from_dict(doc), tmp_path)
+    doc["analysis"].update(max_iterations=1, tolerance=1e-14)
+    with pytest.raises(ConvergenceError) as info:
+        run_scene(scene_from_dict(doc), tmp_path)
+    assert info.value.result is not None
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["message"] == str(info.value)
+    assert summary["probes"][0]["position"] == pytest.approx([1.0, 0.0, 0.0])  # the reference state
