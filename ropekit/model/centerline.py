@@ -212,7 +212,7 @@ class Curve(Centerline):
     is_closed: bool = False
 
     def __post_init__(self) -> None:
-        from scipy.interpolate import CubicSpline, PchipInterpolator
+        from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
         pts = np.asarray(self.points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
@@ -236,7 +236,8 @@ class Curve(Centerline):
         up = _vector(self.up, "up")
         self._set(
             points=pts, up=up, length=float(s_table[-1]), closed=bool(self.is_closed),
-            _spline=spline, _t_of_s=PchipInterpolator(s_table, sub),
+            # t(s) with its exact derivative dt/ds = 1 / |dR/dt|, so |dR/ds| = 1 to ~1e-6
+            _spline=spline, _t_of_s=CubicHermiteSpline(s_table, sub, 1.0 / np.linalg.norm(spline(sub, 1), axis=1)),
         )
         probe = np.linspace(0.0, self.length, 16 * len(pts))
         ix = self._tangent(probe)

@@ -13,6 +13,7 @@ centerline, add a Table to the matching Tagged (and a builder in load.py).
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import numbers
 import re
@@ -51,7 +52,8 @@ def format_path(path: KeyPath) -> str | None:
 
 
 def _quote(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string: quotes, backslashes and control characters escaped (one line)."""
+    return json.dumps(text)
 
 
 def _short_repr(value: Any, limit: int = 60) -> str:

@@ -49,19 +49,7 @@ def test_frames_are_orthonormal_and_right_handed(name):
     np.testing.assert_allclose(np.linalg.det(t0), 1.0, atol=1e-12)
 
 
-CURVE_ARC_LENGTH_BUG = (
-    "Curve is not parametrized by arc length to better than ~4e-4: |dR/ds| - 1 reaches 3.6e-4 "
-    "for a 5-point curve (the direction of dR/ds matches ix to 1e-10). "
-    "ropekit/model/centerline.py Curve.__post_init__ inverts the arc-length table with "
-    "PchipInterpolator(s_table, sub), whose derivative dt/ds is only first-order accurate; "
-    "a CubicHermiteSpline(s_table, sub, 1 / speed) with the exact derivative gives ~3e-6."
-)
-
-
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=CURVE_ARC_LENGTH_BUG)) if n in TOL else n
-    for n in CENTERLINES
-])
+@pytest.mark.parametrize("name", list(CENTERLINES))
 def test_tangent_is_the_arc_length_derivative(name):
     """dR/ds = ix: the parameter is arc length. SOURCE: central differences of positions.
     TOLERANCE: 1e-8 for analytic curves (FD truncation ~(h kappa)^2 ~ 1e-10); 1e-5 for the
