@@ -8,6 +8,7 @@ written. Errors are one line on stderr, "ropekit: error: ...".
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -27,7 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="solve a scene and write result.npz and summary.json")
     run.add_argument("scene", metavar="SCENE.toml", help="the scene file")
     run.add_argument("-o", "--output", metavar="DIR", help="output folder (default: the scene's output.dir)")
-    run.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    run.add_argument("-q", "--quiet", action="store_true",
+                     help="print nothing but errors (no progress of dynamic runs on stderr)")
     run.set_defaults(handler=_run)
 
     check = commands.add_parser("check", help="check a scene file without solving it")
@@ -45,7 +47,14 @@ def _describe(scene) -> str:
     elements = sum(r.elements for r in model.rods)
     return (f"scene {scene.name!r}: {_plural(len(model.rods), 'rod')}, {_plural(elements, 'element')}, "
             f"{model.mesh.dof_count} DOFs, {_plural(len(model.constraints), 'constraint')}, "
-            f"{_plural(len(model.loads), 'load')}, {scene.analysis.kind} analysis")
+            f"{_plural(len(model.loads), 'load')}, {_analysis(scene.analysis)}")
+
+
+def _analysis(analysis) -> str:
+    if analysis.kind == "dynamic":
+        s = analysis.settings
+        return f"dynamic analysis of {s.duration:g} s at {s.fps:g} fps ({s.integrator}, start {s.start})"
+    return f"{analysis.kind} analysis"
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -70,14 +79,55 @@ def _run(args: argparse.Namespace) -> int:
         say(f"  load factor {load_factor:.4f}: {_plural(info.get('iterations', 0), 'iteration')}, "
             f"residual {residuals[-1]:.2e}")
 
+    dynamic = scene.analysis.kind == "dynamic"
+    meter = None if args.quiet or not dynamic else _Meter(sys.stderr)
     start = time.perf_counter()
     try:
-        run_scene(scene, out, progress=progress)
+        try:
+            run_scene(scene, out, progress=meter if dynamic else progress)
+        finally:
+            if meter is not None:
+                meter.close()
     except ConvergenceError:
         say(f"failed; converged steps written to {out}/{RESULT_FILE} and {out}/{SUMMARY_FILE}")
         raise
     say(f"completed in {time.perf_counter() - start:.2f} s: {out}/{RESULT_FILE}, {out}/{SUMMARY_FILE}")
     return EXIT_OK
+
+
+class _Meter:
+    """The progress of a dynamic run on one line of `stream`: rewritten in place on a terminal,
+    otherwise a line at every tenth of the duration."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.shown = -1.0 if self.tty else 0.0  # wall time (terminal) or tenth of the duration last shown
+        self.width = 0
+        self.text = ""
+
+    def __call__(self, t: float, info: dict) -> None:
+        duration = info.get("duration") or t or 1.0
+        self.text = (f"  t = {t:.4g} / {duration:.4g} s, frame {info.get('frame', 0)}/{info.get('frames', 0)}, "
+                     f"{_plural(info.get('steps', 0), 'step')}")
+        if self.tty:
+            now = time.perf_counter()
+            if now - self.shown >= 0.1 or t >= duration:
+                self.shown = now
+                self.stream.write("\r" + self.text.ljust(self.width))
+                self.width = len(self.text)
+                self.stream.flush()
+        else:
+            tenth = math.floor(10.0 * t / duration + 1e-9)
+            if tenth > self.shown:
+                self.shown = tenth
+                print(self.text, file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.tty and self.width:
+            self.stream.write("\r" + self.text.ljust(self.width) + "\n")
+            self.stream.flush()
+            self.width = 0
 
 
 def _error(message: str) -> None:

@@ -179,11 +179,9 @@ class ConstraintSystem:
             self._cache[key] = red
         return red
 
-    def _reduce(self, rows_per_item: list[list[Row]]) -> Reduction:
-        n = self.model.mesh.dof_count
-        particular = np.zeros(n)
-        constrained = np.zeros(n, dtype=bool)
-        anchors, row_parts, value_parts, lengths = [], [], [], []
+    def _block_systems(self, rows_per_item: list[list[Row]]):
+        """Per block: (DOFs, dense C (rows x DOFs), c, the rows) of C q_S = c."""
+        out = []
         for dofs, members in self.blocks:
             where = {int(d): k for k, d in enumerate(dofs)}
             block_rows = [r for k in members for r in rows_per_item[k]]
@@ -193,6 +191,42 @@ class ConstraintSystem:
                 for d, coef in zip(r.dofs, r.coefficients):
                     if coef != 0.0:
                         c[k, where[int(d)]] += coef
+            out.append((dofs, c, rhs, block_rows))
+        return out
+
+    def consistent_rates(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, time: float,
+                         step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+        """v, a with their constrained components replaced by the supports' own motion.
+
+        Differentiating C(t) q = c(t): C v = c' - C' q and C a = c'' - C'' q - 2 C' v. The
+        components of v and a in range(C^T) are set to satisfy these (C' and c' by central
+        differences in t, the drivers being smooth); the components along the free directions
+        are kept. Newmark's own update of prescribed unknowns, (x - predictor) / (beta dt^2),
+        is noise that grows as dt shrinks; this keeps it out of the next step.
+        """
+        v, a = v.copy(), a.copy()
+        now = self._block_systems(self.rows(1.0, time, q))
+        if not self.moving:
+            before = after = now
+        else:
+            before = self._block_systems(self.rows(1.0, time - step, q))
+            after = self._block_systems(self.rows(1.0, time + step, q))
+        for (dofs, c, rhs, _), (_, cm, rm, _), (_, cp, rp, _) in zip(now, before, after):
+            dc, drhs = (cp - cm) / (2 * step), (rp - rm) / (2 * step)
+            ddc, ddrhs = (cp - 2 * c + cm) / step**2, (rp - 2 * rhs + rm) / step**2
+            pinv = np.linalg.pinv(c, rcond=1e-10)
+            qs, vs = q[dofs], v[dofs]
+            vs = vs + pinv @ (drhs - dc @ qs - c @ vs)
+            a[dofs] += pinv @ (ddrhs - ddc @ qs - 2.0 * dc @ vs - c @ a[dofs])
+            v[dofs] = vs
+        return v, a
+
+    def _reduce(self, rows_per_item: list[list[Row]]) -> Reduction:
+        n = self.model.mesh.dof_count
+        particular = np.zeros(n)
+        constrained = np.zeros(n, dtype=bool)
+        anchors, row_parts, value_parts, lengths = [], [], [], []
+        for dofs, c, rhs, block_rows in self._block_systems(rows_per_item):
             u, sv, vt = np.linalg.svd(c)
             rank = int(np.sum(sv > 1e-10 * sv[0])) if sv.size and sv[0] > 0 else 0
             qs = vt[:rank].T @ ((u[:, :rank].T @ rhs) / sv[:rank])

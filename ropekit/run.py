@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import ConvergenceError
 from .scene.load import Scene
+from .solvers.dynamic import DynamicSolver
 from .solvers.static import solve_static
 from .trajectory import Trajectory
 
@@ -25,10 +26,41 @@ RESULT_FILE = "result.npz"
 SUMMARY_FILE = "summary.json"
 
 Progress = Callable[[float, dict], None]
-"""Called after each converged step with the load factor (or time) and the step's statistics."""
+"""Called after each converged load step with its load factor and statistics (statics), or after
+each output frame with its time [s] and the last step's statistics plus "duration", "frame",
+"frames" and "steps" (the number of time steps so far) (dynamics)."""
+
+
+def _static(scene: Scene, progress: Progress | None) -> Trajectory:
+    return solve_static(scene.model, scene.analysis.settings, progress=progress)
+
+
+def _dynamic(scene: Scene, progress: Progress | None) -> Trajectory:
+    """solve_dynamic, counting the time steps for the progress report."""
+    settings = scene.analysis.settings
+    solver = DynamicSolver(scene.model, settings)
+    frames = math.floor(settings.duration * settings.fps + 1e-9)
+    count = [0]
+    step = solver.step
+
+    def counted_step(*args, **kwargs):
+        out = step(*args, **kwargs)
+        count[0] += 1
+        return out
+
+    solver.step = counted_step
+
+    def report(t: float, duration: float, info: dict) -> None:
+        if progress is not None:
+            progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames,
+                         "steps": count[0]})
+
+    return solver.run(report)
+
 
 _SOLVERS: dict[str, Callable[[Scene, Progress | None], Trajectory]] = {
-    "static": lambda scene, progress: solve_static(scene.model, scene.analysis.settings, progress=progress),
+    "static": _static,
+    "dynamic": _dynamic,
 }
 """The solver of each analysis kind (the schema's ANALYSIS variants)."""
 
@@ -66,20 +98,18 @@ def _write(folder: Path, scene: Scene, trajectory: Trajectory | None, status: st
         if result.exists():
             result.unlink()  # a stale result from an earlier run would contradict the summary
     write_json_atomic(folder / SUMMARY_FILE, summary(scene, trajectory, status, message, wall_seconds))
-    if trajectory is not None:
-        # Trajectory.save writes through mkstemp, whose files are private (0600); give the
-        # result the permissions an ordinary new file gets, as summary.json has
-        os.chmod(result, os.stat(folder / SUMMARY_FILE).st_mode & 0o777)
 
 
 def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: str,
             wall_seconds: float) -> dict[str, Any]:
-    """The contents of summary.json: status, per-step statistics and the probes' final fields."""
-    steps, probes, final = [], [], None
-    if trajectory is not None and len(trajectory) > 0:
-        final = float(trajectory.time[-1])
-        steps = [{"load_factor": s.get("load_factor"), "iterations": s.get("iterations"),
-                  "residuals": list(s.get("residuals", []))} for s in trajectory.steps]
+    """The contents of summary.json: status, per-step statistics and the probes' final fields.
+
+    Statics list the load steps; dynamics give the time steps as columns (one array per
+    statistic: thousands of steps stay readable), the energies per frame and the frame count.
+    """
+    done = trajectory is not None and len(trajectory) > 0
+    probes = []
+    if done:
         for probe in scene.output.probes:
             f = trajectory.sample(probe.rod, [probe.s])
             probes.append({
@@ -87,18 +117,41 @@ def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: s
                 "position": f.positions[0], "frame": f.frames[0], "strains": f.strains[0],
                 "forces": f.forces[0], "moments": f.moments[0],
             })
-    return _plain({
+    head = {
         "scene": scene.name,
         "source": scene.source,
         "analysis": scene.analysis.kind,
         "status": status,
         "message": message,
         "wall_seconds": wall_seconds,
-        "load_factor": final,
-        "result": RESULT_FILE if trajectory is not None else None,
-        "steps": steps,
-        "probes": probes,
-    })
+    }
+    if scene.analysis.kind == "dynamic":
+        settings = scene.analysis.settings
+        steps = trajectory.steps if done else []
+        body = {
+            "time": float(trajectory.time[-1]) if done else None,
+            "duration": settings.duration,
+            "fps": settings.fps,
+            "frames": len(trajectory) if done else 0,
+            "result": RESULT_FILE if done else None,
+            "steps": {
+                "count": len(steps),
+                **{key: [s.get(key) for s in steps] for key in ("time", "dt", "iterations", "residual")},
+            },
+            "energy": {key.split("/", 1)[1]: value for key, value in (trajectory.series.items() if done else ())
+                       if key.startswith("energy/")},
+        }
+    else:
+        steps = []
+        if done:
+            steps = [{"load_factor": s.get("load_factor"), "iterations": s.get("iterations"),
+                      "residuals": list(s.get("residuals", []))} for s in trajectory.steps]
+        body = {
+            "load_factor": float(trajectory.time[-1]) if done else None,
+            "result": RESULT_FILE if done else None,
+            "steps": steps,
+        }
+    return _plain({**head, **body, "probes": probes})
 
 
 def _plain(value: Any) -> Any:
@@ -116,15 +169,31 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def dumps(data: Any, indent: int = 2) -> str:
+    """JSON with tables indented and arrays that hold no tables on one line (compact columns)."""
+
+    def render(value: Any, depth: int) -> str:
+        if isinstance(value, dict) and value:
+            pad, inner = " " * (indent * depth), " " * (indent * (depth + 1))
+            items = [f"{inner}{json.dumps(str(k))}: {render(v, depth + 1)}" for k, v in value.items()]
+            return "{\n" + ",\n".join(items) + f"\n{pad}}}"
+        if isinstance(value, list) and any(isinstance(v, dict) for v in value):
+            pad, inner = " " * (indent * depth), " " * (indent * (depth + 1))
+            return "[\n" + ",\n".join(f"{inner}{render(v, depth + 1)}" for v in value) + f"\n{pad}]"
+        return json.dumps(value, allow_nan=False)
+
+    return render(data, 0)
+
+
 def write_json_atomic(path: str | os.PathLike, data: Any) -> None:
-    """json.dump to a temporary file in the target folder, then rename it into place."""
+    """The JSON of `data` (see dumps) to a temporary file in the target folder, then renamed into place."""
     path = os.fspath(path)
+    text = dumps(data) + "\n"
     # open(..., "x") rather than mkstemp: the file gets the usual permissions (umask), not 0600
     tmp = os.path.join(os.path.dirname(os.path.abspath(path)), f".tmp-{os.getpid()}-{uuid.uuid4().hex}.json")
     try:
         with open(tmp, "x", encoding="utf-8") as fh:
-            json.dump(data, fh, indent=2, allow_nan=False)
-            fh.write("\n")
+            fh.write(text)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from .blocks import BlockMatrix
 from .element import element_forces
 
 
@@ -58,6 +59,14 @@ class Assembler:
         data = np.empty(len(self._rows))
         _scatter(self._target, np.ascontiguousarray(blocks).ravel(), data)
         return sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))
+
+    def force_and_blocks(self, q: np.ndarray) -> tuple[np.ndarray, BlockMatrix]:
+        """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays)."""
+        fe = np.empty((self.mesh.element_count, 14))
+        ke = np.empty((self.mesh.element_count, 14, 14))
+        m = self.mesh
+        element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness, m.element_dofs, q, fe, ke, True)
+        return self.mesh.scatter(fe), BlockMatrix(ke, self.mesh.element_dofs, self.mesh.dof_count)
 
     def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
         """Internal force (ndof,) and exact tangent stiffness (CSR)."""

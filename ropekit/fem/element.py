@@ -73,18 +73,20 @@ def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_
                 acc += g[i, j] * grad[i]
             f[j] += w * acc
         if with_tangent:
-            for i in range(8):
-                for j in range(14):
-                    acc = 0.0
-                    for m in range(8):
-                        acc += hess[i, m] * g[m, j]
-                    hg[i, j] = acc
+            # G^T H G, skipping the zeros of G (a straight element's G has 28 of 112 nonzero)
+            hg[:, :] = 0.0
+            for b in range(14):
+                for m in range(8):
+                    gmb = g[m, b]
+                    if gmb != 0.0:
+                        for i in range(8):
+                            hg[i, b] += hess[i, m] * gmb
             for a in range(14):
-                for b in range(a, 14):
-                    acc = 0.0
-                    for i in range(8):
-                        acc += g[i, a] * hg[i, b]
-                    kk[a, b] += w * acc
+                for i in range(8):
+                    gia = w * g[i, a]
+                    if gia != 0.0:
+                        for b in range(a, 14):
+                            kk[a, b] += gia * hg[i, b]
     fe[e] = f
     if with_tangent:
         for a in range(14):

@@ -20,19 +20,20 @@ import numpy as np
 from ..constraints import reduce
 from ..errors import ModelError, SceneError
 from ..model import (
-    Arc, Circle, Clamp, Curve, DistributedForce, Fix, Helix, Joint, Line, Material, Model, Pin,
-    PointForce, PointMoment, Rod, circle, ellipse, rectangle, tube,
+    Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
+    Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
 )
+from ..solvers.dynamic import DynamicSettings
 from ..solvers.static import StaticSettings
 from .schema import SCENE, Invalid, KeyPath, format_path, suggest
 
 
 @dataclass(frozen=True)
 class Analysis:
-    """What to compute: `kind` ("static") and the solver's settings."""
+    """What to compute: `kind` ("static" or "dynamic") and the solver's settings."""
 
     kind: str
-    settings: StaticSettings
+    settings: StaticSettings | DynamicSettings
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,20 @@ def _static(p: dict) -> StaticSettings:
                           residual_tolerance=p["tolerance"], line_search=p["line_search"])
 
 
-_ANALYSES = {"static": _static}
+def _dynamic(p: dict) -> DynamicSettings:
+    static = StaticSettings(line_search=p["line_search"])
+    if p["load_steps"] is not None:
+        static = StaticSettings(load_steps=p["load_steps"], line_search=p["line_search"])
+    return DynamicSettings(
+        duration=p["duration"], dt=p["dt"], fps=p["fps"], integrator=p["integrator"],
+        rho_inf=1.0 if p["rho_inf"] is None else p["rho_inf"], adaptive=p["adaptive"], start=p["start"],
+        initial_velocity=_array(p["initial_velocity"]), dt_min=p["dt_min"], dt_max=p["dt_max"],
+        target_iterations=p["target_iterations"], max_iterations=p["max_iterations"],
+        residual_tolerance=p["tolerance"], line_search=p["line_search"], static=static,
+    )
+
+
+_ANALYSES = {"static": _static, "dynamic": _dynamic}
 """Builders of the solver settings per analysis kind (the schema's ANALYSIS variants)."""
 
 
@@ -166,14 +180,18 @@ class _Builder:
             self.rods[key] = self.rod(key, r, materials)
         constraints = [self.constraint(c, ("constraints", i)) for i, c in enumerate(data["constraints"])]
         loads = [self.load(item, ("loads", i)) for i, item in enumerate(data["loads"])]
+        damping = self.damping(data["damping"])
         with self.at(()):
             model = Model(tuple(self.rods.values()), tuple(constraints), tuple(loads),
-                          np.array(data["scene"]["gravity"]), name)
+                          np.array(data["scene"]["gravity"]), name, damping)
         if constraints:
             with self.at(("constraints",)):
-                reduction = reduce(model, 1.0)
-                if not np.all(np.isfinite(reduction.particular)):
-                    raise ModelError("the constraints cannot be resolved (non-finite prescribed values)")
+                # moving supports may meet only later: check at t = 0 and at the motions' times
+                for t in _motion_times(constraints):
+                    reduction = reduce(model, 1.0, t)
+                    if not np.all(np.isfinite(reduction.particular)):
+                        raise ModelError("the constraints cannot be resolved (non-finite prescribed values"
+                                         + (f" at t = {t:g} s)" if t else ")"))
         analysis = data["analysis"]
         with self.at(("analysis",)):
             settings = _ANALYSES[analysis["kind"]](analysis)
@@ -226,13 +244,48 @@ class _Builder:
         with self.at(path + (key,)):
             return rod.arc_length(at, "arc length")
 
+    def damping(self, d: dict | None) -> Damping:
+        if d is None:
+            return Damping()
+        with self.at(("damping",)):
+            if d["ratios"] is not None:
+                if d["frequencies"][0] == d["frequencies"][1]:
+                    self.fail(("damping", "frequencies"), "the two frequencies must differ")
+                return Damping.from_ratios(d["ratios"], d["frequencies"])
+            return Damping(d["alpha"] or 0.0, d["beta"] or 0.0)
+
+    def motion(self, c: dict, path: KeyPath):
+        """The Spin or Keyframes of a pin or clamp, or None."""
+        m = c["motion"]
+        if m is None:
+            return None
+        path = path + ("motion",)
+        pin = c["kind"] == "pin"
+        if m["kind"] == "spin":
+            if pin:
+                self.fail(path + ("kind",), "a spin turns the held frame about the held point, which a pin "
+                                            "does not hold (the point would not move); use a clamp")
+            with self.at(path):
+                return Spin(np.array(m["axis"]), m["omega0"] or 0.0, m["alpha"] or 0.0,
+                            _array(m["times"]), _array(m["omega"]))
+        if pin and m["rotations"] is not None:
+            self.fail(path + ("rotations",), "a pin holds only the point, not the section's orientation; "
+                                             "give positions only, or use a clamp")
+        if m["positions"] is not None and c["position"] is not None:
+            self.fail(path[:-1] + ("position",), "give position or motion positions, not both "
+                                                 "(the keyframes place the held point)")
+        with self.at(path):
+            return Keyframes(_array(m["times"]), _array(m["positions"]), _array(m["rotations"]),
+                             m["interpolation"])
+
     def constraint(self, c: dict, path: KeyPath):
         kind = c["kind"]
         s = self.arc_length(c["rod"], c["at"], path)
         if kind == "pin":
-            return Pin(c["rod"], c["at"], _array(c["position"]))
+            return Pin(c["rod"], c["at"], _array(c["position"]), self.motion(c, path))
         if kind == "clamp":
-            return Clamp(c["rod"], c["at"], _array(c["position"]), _array(c["direction"]), math.radians(c["roll"]))
+            return Clamp(c["rod"], c["at"], _array(c["position"]), _array(c["direction"]), math.radians(c["roll"]),
+                         self.motion(c, path))
         if kind == "fix":
             with self.at(path + ("at",)):
                 self.rods[c["rod"]].node_at(s, "arc length")
@@ -259,3 +312,19 @@ class _Builder:
 
 def _array(value) -> np.ndarray | None:
     return None if value is None else np.array(value, dtype=float)
+
+
+MAX_CHECK_TIMES = 64
+
+
+def _motion_times(constraints) -> list[float]:
+    """t = 0 and the key times of every moving support (a sample of at most MAX_CHECK_TIMES)."""
+    times = {0.0}
+    for con in constraints:
+        motion = getattr(con, "motion", None)
+        if motion is not None and motion.times is not None:
+            times.update(float(t) for t in motion.times)
+    times = sorted(times)
+    if len(times) > MAX_CHECK_TIMES:
+        times = [times[int(i)] for i in np.linspace(0, len(times) - 1, MAX_CHECK_TIMES)]
+    return times

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..model.model import DOF_NAMES
+from ..solvers.dynamic import INTEGRATORS, STARTS, DynamicSettings
 from ..solvers.static import StaticSettings
 
 KeyPath = tuple  # of str (table keys) and int (array indices)
@@ -267,6 +268,79 @@ class Location(Type):
         return NON_NEGATIVE.convert(value, path)
 
 
+@dataclass(frozen=True)
+class Choice(Type):
+    """One of a few strings."""
+
+    options: tuple[str, ...]
+
+    @property
+    def text(self) -> str:
+        return " or ".join(f'"{o}"' for o in self.options)
+
+    def convert(self, value, path):
+        choices = ", ".join(repr(o) for o in self.options)
+        if not isinstance(value, str):
+            raise Invalid(path, f"expected a string (one of {choices}), got {describe(value)}")
+        if value not in self.options:
+            noun = path[-1] if path and isinstance(path[-1], str) else "value"
+            shown = repr(value) if len(value) <= 40 else _short_repr(value, 40)
+            raise Invalid(path, f"unknown {noun} {shown}{suggest(value, self.options)}; valid: {choices}")
+        return value
+
+
+@dataclass(frozen=True)
+class Numbers(Type):
+    """An array of numbers (each checked by `item`): exactly `length` of them, or at least
+    `minimum`; with `increasing`, strictly increasing."""
+
+    item: Number = Number()
+    length: int | None = None
+    minimum: int = 1
+    increasing: bool = False
+
+    @property
+    def text(self) -> str:
+        what = "numbers" if self.item == FINITE else f"{self.item.text.replace('number', 'numbers', 1)}"
+        if self.length is not None:
+            return f"array of {self.length} {what}"
+        return f"array of >= {self.minimum} {'increasing ' if self.increasing else ''}{what}"
+
+    def convert(self, value, path):
+        count = f"{self.length}" if self.length is not None else f"at least {self.minimum}"
+        if not isinstance(value, (list, tuple)) or (
+                len(value) != self.length if self.length is not None else len(value) < self.minimum):
+            raise Invalid(path, f"expected an array of {count} numbers, got {describe(value)}")
+        numbers_ = tuple(self.item.convert(x, path + (i,)) for i, x in enumerate(value))
+        if self.increasing:
+            for i in range(1, len(numbers_)):
+                if not numbers_[i] > numbers_[i - 1]:
+                    raise Invalid(path + (i,), f"must be increasing: {numbers_[i]:g} does not follow "
+                                               f"{numbers_[i - 1]:g}")
+        return numbers_
+
+
+@dataclass(frozen=True)
+class QuaternionList(Type):
+    """An array of rotations as quaternions [w, x, y, z], each normalized to unit length."""
+
+    text = "array of [w, x, y, z]"
+
+    def convert(self, value, path):
+        if not isinstance(value, (list, tuple)):
+            raise Invalid(path, f"expected an array of quaternions [w, x, y, z], got {describe(value)}")
+        out = []
+        for i, item in enumerate(value):
+            if not isinstance(item, (list, tuple)) or len(item) != 4:
+                raise Invalid(path + (i,), f"expected a quaternion [w, x, y, z] (4 numbers), got {describe(item)}")
+            quat = tuple(as_float(x, path + (i, k)) for k, x in enumerate(item))
+            norm = math.hypot(*quat)
+            if not (norm > 0 and math.isfinite(norm)):
+                raise Invalid(path + (i,), "must be a non-zero quaternion, got [0, 0, 0, 0]")
+            out.append(tuple(x / norm for x in quat))
+        return tuple(out)
+
+
 # ----------------------------------------------------------------------------- structure
 
 
@@ -334,6 +408,80 @@ def less_than(small: str, large: str) -> Rule:
     return Rule(f"`{small}` must be less than `{large}`.", check)
 
 
+def not_more_than(small: str, large: str) -> Rule:
+    """`small` <= `large` where both are given."""
+
+    def check(values: dict, path: KeyPath) -> None:
+        if values[small] is not None and values[large] is not None and values[small] > values[large]:
+            raise Invalid(path + (small,), f"must not exceed {large} ({values[large]:g}), got {values[small]:g}")
+
+    return Rule(f"`{small}` must not exceed `{large}`.", check)
+
+
+def together(first: str, second: str) -> Rule:
+    """Both keys or neither."""
+
+    def check(values: dict, path: KeyPath) -> None:
+        for a, b in ((first, second), (second, first)):
+            if values[a] is not None and values[b] is None:
+                raise Invalid(path, f"{a!r} needs {b!r}: give both or neither")
+
+    return Rule(f"`{first}` and `{second}` go together.", check)
+
+
+def same_length(key: str, other: str, what: str) -> Rule:
+    """The array `key` (where given) has one item per item of `other`."""
+
+    def check(values: dict, path: KeyPath) -> None:
+        if values[key] is not None and values[other] is not None and len(values[key]) != len(values[other]):
+            n = len(values[other])
+            raise Invalid(path + (key,), f"expected {n} {what} (one per item of {other}), got {len(values[key])}")
+
+    return Rule(f"`{key}` has one item per item of `{other}`.", check)
+
+
+def one_form(first: tuple[str, ...], second: tuple[str, ...], *, required: bool = True) -> Rule:
+    """Keys of one of two alternative forms, not both (and, if `required`, one of them)."""
+
+    def names(keys):
+        return " and ".join(repr(k) for k in keys) if len(keys) == 2 else repr(keys[0])
+
+    a, b = names(first), names(second)
+
+    def check(values: dict, path: KeyPath) -> None:
+        has_a = any(values[k] is not None for k in first)
+        has_b = any(values[k] is not None for k in second)
+        if has_a and has_b:
+            raise Invalid(path, f"give {a} or {b}, not both")
+        if required and not (has_a or has_b):
+            raise Invalid(path, f"give {a.replace(' and ', ' and/or ')}, or {b}")
+
+    doc_a = " and/or ".join(f"`{k}`" for k in first)
+    doc_b = " and ".join(f"`{k}`" for k in second)
+    return Rule(f"Give {doc_a}, or {doc_b}; not both.", check)
+
+
+def only_with(key: str, other: str, value: str) -> Rule:
+    """`key` applies only where `other` is `value`."""
+
+    def check(values: dict, path: KeyPath) -> None:
+        if values[key] is not None and values[other] != value:
+            raise Invalid(path + (key,), f"applies only to {other} = {_quote(value)} (here {other} = "
+                                         f"{_quote(values[other])})")
+
+    return Rule(f"`{key}` applies only to `{other} = \"{value}\"`.", check)
+
+
+def needed_by(key: str, other: str, value: str) -> Rule:
+    """`other` = `value` needs `key`."""
+
+    def check(values: dict, path: KeyPath) -> None:
+        if values[other] == value and values[key] is None:
+            raise Invalid(path, f"{other} = {_quote(value)} needs {key!r}")
+
+    return Rule(f"`{other} = \"{value}\"` needs `{key}`.", check)
+
+
 @dataclass(frozen=True)
 class Table:
     """A TOML table with a fixed set of keys."""
@@ -341,6 +489,7 @@ class Table:
     fields: tuple[Field, ...]
     doc: str = ""
     rules: tuple[Rule, ...] = ()
+    hints: tuple[tuple[str, str], ...] = ()  # (key, why) for keys that belong elsewhere
 
     text = "table"
 
@@ -348,10 +497,13 @@ class Table:
         if not isinstance(value, dict):
             raise Invalid(path, f"expected a table, got {describe(value)}")
         known = [f.name for f in self.fields] + list(skip)
+        hints = dict(self.hints)
         for key in value:
             if not isinstance(key, str):
                 raise Invalid(path, f"keys must be strings, got {describe(key)}")
             if key not in known:
+                if key in hints:
+                    raise Invalid(path + (key,), hints[key])
                 raise Invalid(path, f"unknown key {key!r}{suggest(key, known)}")
         out = {}
         for f in self.fields:
@@ -529,27 +681,64 @@ _FIX_VALUES = Table(tuple(
 ), doc="Prescribed nodal unknowns, in the reference frame (ix, iy, iz) at the node.",
     rules=(at_least_one(*DOF_NAMES),))
 
+SPIN = Table((
+    Field("axis", Vector(nonzero=True), unit="-",
+          doc="Axis of rotation, global; it passes through the held point (right-handed)."),
+    Field("omega0", FINITE, None, "rad/s", "Angular speed at t = 0 (constant-acceleration form; default 0)."),
+    Field("alpha", FINITE, None, "rad/s^2",
+          "Angular acceleration: omega = omega0 + alpha t (constant-acceleration form; default 0)."),
+    Field("times", Numbers(minimum=2, increasing=True), None, "s", "Times of a table of angular speeds."),
+    Field("omega", Numbers(minimum=2), None, "rad/s",
+          "Angular speeds at `times`, interpolated without overshoot; before the first time, the first."),
+), doc="Turns the held frame about a fixed axis: a spinning hub.", rules=(
+    one_form(("omega0", "alpha"), ("times", "omega")), together("times", "omega"),
+    same_length("omega", "times", "speeds"),
+))
+
+KEYFRAMES = Table((
+    Field("times", Numbers(minimum=2, increasing=True), unit="s", doc="Key times."),
+    Field("positions", PointList(), None, "m", "Global positions of the held point, one per time."),
+    Field("rotations", QuaternionList(), None, "-",
+          "Rotations [w, x, y, z] (normalized; about global axes) applied to the held frame, one per "
+          "time; clamps only."),
+    Field("interpolation", Choice(("smooth", "linear")), "smooth", "-",
+          '`"smooth"`: cubic spline (positions) and C2 rotation spline; `"linear"`: piecewise linear and slerp.'),
+), doc="Moves the held point (and turns a clamp's frame) through keyed poses; before the first and "
+       "after the last time the pose holds.", rules=(
+    at_least_one("positions", "rotations"), same_length("positions", "times", "positions"),
+    same_length("rotations", "times", "rotations"),
+))
+
+MOTION = Tagged("kind", {"spin": SPIN, "keyframes": KEYFRAMES},
+                doc="Prescribed motion of a pin or clamp over time (dynamics), picked by `kind`.")
+
+_NO_MOTION = (("motion", "only a pin or a clamp can move (motion); this constraint is fixed in time"),)
+
 CONSTRAINT = Tagged("kind", {
     "pin": Table((
         _rod_field(), _AT,
         Field("position", Vector(), None, "m", "Where the point is held (default: where it is)."),
+        Field("motion", MOTION, None, "",
+              "Moves the held point over time: keyframes with `positions` (see below)."),
     ), doc="Holds a point of the centerline; the rod turns freely about it."),
     "clamp": Table((
         _rod_field(), _AT,
         Field("position", Vector(), None, "m", "Where the point is held (default: where it is)."),
         Field("direction", Vector(nonzero=True), None, "-", "Held tangent direction (default: the reference tangent)."),
         Field("roll", FINITE, 0.0, "deg", "Roll of the section about the held direction."),
+        Field("motion", MOTION, None, "",
+              "Moves and turns the held frame over time: a spin or keyframes (see below)."),
     ), doc="Holds a point, the tangent direction and the section's roll; axial stretch stays free."),
     "fix": Table((
         _rod_field(),
         Field("at", Location(), unit="m", doc='A node of the rod: `"start"`, `"end"` or its arc length.'),
         Field("values", _FIX_VALUES, unit="", doc="The prescribed unknowns (see below)."),
-    ), doc="Prescribes nodal unknowns directly."),
+    ), doc="Prescribes nodal unknowns directly.", hints=_NO_MOTION),
     "joint": Table((
         _rod_field("The first rod."), _AT,
         Field("other", String(name=True), unit="", doc="The second rod."),
         Field("other_at", Location(), unit="m", doc="Where on the second rod."),
-    ), doc="Socket joint: two points (of two rods, or of one) share their position."),
+    ), doc="Socket joint: two points (of two rods, or of one) share their position.", hints=_NO_MOTION),
 }, doc="Constraints, picked by `kind`.")
 
 LOAD = Tagged("kind", {
@@ -570,18 +759,91 @@ LOAD = Tagged("kind", {
 _STATIC_DEFAULTS = StaticSettings()
 MAX_STEPS = 1_000_000
 
-ANALYSIS = Tagged("kind", {
-    "static": Table((
-        Field("load_steps", Integer(1, MAX_STEPS), _STATIC_DEFAULTS.load_steps, "",
-              "Equal load increments from 0 to the full loads (halved where Newton fails)."),
-        Field("max_iterations", Integer(1, 10_000), _STATIC_DEFAULTS.max_iterations, "",
-              "Newton iterations per load step before the step is cut."),
-        Field("tolerance", POSITIVE, _STATIC_DEFAULTS.residual_tolerance, "-",
-              "Convergence: residual norm relative to the load scale."),
-        Field("line_search", Boolean(), _STATIC_DEFAULTS.line_search, "-",
-              "Backtrack Newton steps that blow the residual up."),
-    ), doc="Static equilibrium by Newton's method with load stepping."),
-}, doc="What to compute, picked by `kind`.", default="static")
+_DYNAMIC_DEFAULTS = DynamicSettings(duration=1.0)
+MAX_FRAMES = 1_000_000
+
+
+def _frame_count(values: dict, path: KeyPath) -> None:
+    frames = values["duration"] * values["fps"]
+    if not frames >= 1.0 - 1e-9:
+        raise Invalid(path + ("duration",), f"gives no output frame: duration * fps = {frames:g} is less than 1")
+    if frames > MAX_FRAMES:
+        raise Invalid(path + ("duration",), f"gives too many output frames: duration * fps = {frames:g} exceeds "
+                                            f"{MAX_FRAMES}")
+
+
+def _start_needs(values: dict, path: KeyPath) -> None:
+    if values["start"] == "velocity" and values["initial_velocity"] is None:
+        raise Invalid(path, "start = \"velocity\" needs 'initial_velocity'")
+
+
+_DYNAMIC = Table((
+    Field("duration", POSITIVE, unit="s", doc="Simulated time, from t = 0."),
+    Field("dt", POSITIVE, _DYNAMIC_DEFAULTS.dt, "s", "Initial time step (then adapted, with `adaptive`)."),
+    Field("fps", POSITIVE, _DYNAMIC_DEFAULTS.fps, "1/s",
+          "Output frames per second: frames at t = k / fps, for k / fps <= duration; steps land on them."),
+    Field("integrator", Choice(INTEGRATORS), _DYNAMIC_DEFAULTS.integrator, "-",
+          '`"newmark"`: average acceleration (energy-conserving, the paper\'s); `"generalized_alpha"`: '
+          "damps the highest frequencies by `rho_inf`."),
+    Field("rho_inf", Number(0.0, 1.0, closed=True), None, "-",
+          "Generalized-alpha's spectral radius at infinite frequency: 1 (the default) damps nothing, "
+          "0 annihilates the highest modes in one step."),
+    Field("adaptive", Boolean(), _DYNAMIC_DEFAULTS.adaptive, "-",
+          "Adapt the step to Newton's iteration count; false keeps `dt` (failed steps are still cut)."),
+    Field("start", Choice(STARTS), _DYNAMIC_DEFAULTS.start, "-",
+          '`"rest"`: the reference shape at rest; `"static"`: static equilibrium under the loads and '
+          'gravity, at rest; `"velocity"`: the reference shape moving at `initial_velocity`.'),
+    Field("initial_velocity", Vector(), None, "m/s",
+          'Velocity of every point at t = 0, global components, for `start = "velocity"` (supports keep theirs).'),
+    Field("dt_min", POSITIVE, _DYNAMIC_DEFAULTS.dt_min, "s", "Smallest step: a step that fails below it stops the run."),
+    Field("dt_max", POSITIVE, None, "s", "Largest step (default: one frame, 1 / fps)."),
+    Field("target_iterations", Integer(1, 10_000), _DYNAMIC_DEFAULTS.target_iterations, "",
+          "Newton iterations per step that the adaptive step size aims at."),
+    Field("max_iterations", Integer(1, 10_000), _DYNAMIC_DEFAULTS.max_iterations, "",
+          "Newton iterations per step before the step is cut."),
+    Field("tolerance", POSITIVE, _DYNAMIC_DEFAULTS.residual_tolerance, "-",
+          "Convergence: residual norm relative to the step's force scale (loads, inertia, reactions)."),
+    Field("line_search", Boolean(), _DYNAMIC_DEFAULTS.line_search, "-",
+          "Backtrack Newton steps that blow the residual up."),
+    Field("load_steps", Integer(1, MAX_STEPS), None, "",
+          f'Load steps of the static solve of `start = "static"` (default {_STATIC_DEFAULTS.load_steps}).'),
+), doc="Motion over time: M q'' + C q' + F(q) = R, stepped by Newton at every step; frames are written "
+       "at a fixed rate.", rules=(
+    Rule("Frames: `duration * fps` must be at least 1 (and at most 1000000).", _frame_count),
+    only_with("rho_inf", "integrator", "generalized_alpha"),
+    Rule('`start = "velocity"` needs `initial_velocity`.', _start_needs),
+    only_with("initial_velocity", "start", "velocity"),
+    only_with("load_steps", "start", "static"),
+    not_more_than("dt_min", "dt"), not_more_than("dt_min", "dt_max"),
+))
+
+_STATIC = Table((
+    Field("load_steps", Integer(1, MAX_STEPS), _STATIC_DEFAULTS.load_steps, "",
+          "Equal load increments from 0 to the full loads (halved where Newton fails)."),
+    Field("max_iterations", Integer(1, 10_000), _STATIC_DEFAULTS.max_iterations, "",
+          "Newton iterations per load step before the step is cut."),
+    Field("tolerance", POSITIVE, _STATIC_DEFAULTS.residual_tolerance, "-",
+          "Convergence: residual norm relative to the load scale."),
+    Field("line_search", Boolean(), _STATIC_DEFAULTS.line_search, "-",
+          "Backtrack Newton steps that blow the residual up."),
+), doc="Static equilibrium by Newton's method with load stepping.", hints=tuple(
+    (f.name, 'is a key of a dynamic analysis: add kind = "dynamic"')
+    for f in _DYNAMIC.fields if f.name not in ("load_steps", "max_iterations", "tolerance", "line_search")
+))
+
+ANALYSIS = Tagged("kind", {"static": _STATIC, "dynamic": _DYNAMIC},
+                  doc="What to compute, picked by `kind`.", default="static")
+
+DAMPING = Table((
+    Field("alpha", NON_NEGATIVE, None, "1/s", "Mass-proportional coefficient (default 0)."),
+    Field("beta", NON_NEGATIVE, None, "s", "Stiffness-proportional coefficient (default 0)."),
+    Field("ratios", Numbers(NON_NEGATIVE, length=2), None, "-",
+          "Damping ratios [z1, z2] (fractions of critical) wanted at `frequencies`."),
+    Field("frequencies", Numbers(POSITIVE, length=2), None, "Hz", "The two frequencies [f1, f2] of `ratios`."),
+), doc="Rayleigh damping C = alpha M + beta K of a dynamic analysis: coefficients, or the damping ratios "
+       "z = alpha / (2 w) + beta w / 2 at two frequencies (w = 2 pi f).", rules=(
+    one_form(("alpha", "beta"), ("ratios", "frequencies")), together("ratios", "frequencies"),
+))
 
 PROBE = Table((_rod_field(), _AT), doc="A point whose final fields go into summary.json.")
 
@@ -603,6 +865,7 @@ SCENE = Table((
     Field("rods", NamedTables(ROD), unit="", doc="`[rods.NAME]`: rods by name."),
     Field("constraints", ArrayOf(CONSTRAINT), [], "", "`[[constraints]]`: how the rods are held."),
     Field("loads", ArrayOf(LOAD), [], "", "`[[loads]]`: forces and moments."),
+    Field("damping", DAMPING, None, "", "`[damping]`: Rayleigh damping for dynamics (default: none)."),
     Field("analysis", ANALYSIS, {}, "", "`[analysis]`: what to compute (default: static)."),
     Field("output", OUTPUT, {}, "", "`[output]`: where results go."),
 ), doc="Only `[materials]` and `[rods]` are required.")
@@ -625,6 +888,8 @@ def _default_text(f: Field) -> str:
         return "`[" + ", ".join(f"{x:g}" for x in value) + "]`"
     if isinstance(value, float):
         return f"`{value:g}`"
+    if isinstance(value, str):
+        return f'`"{value}"`'
     return f"`{value}`"
 
 
@@ -670,7 +935,9 @@ def reference_markdown() -> str:
     lines += _tagged_md("#### `centerline`", CENTERLINE, "#####")
     lines += _tagged_md("### `[[constraints]]`", CONSTRAINT, "####")
     lines += _table_md("#### `values` (of a fix)", _FIX_VALUES)
+    lines += _tagged_md("#### `motion` (of a pin or clamp)", MOTION, "#####")
     lines += _tagged_md("### `[[loads]]`", LOAD, "####")
+    lines += _table_md("### `[damping]`", DAMPING)
     lines += _tagged_md("### `[analysis]`", ANALYSIS, "####")
     lines += _table_md("### `[output]`", OUTPUT)
     lines += _table_md("#### `probes` (items of)", PROBE)

@@ -23,10 +23,11 @@ import numpy as np
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
 from ..fem.loads import element_dead_loads
+from ..fem.blocks import BlockMatrix
 from ..fem.mass import element_mass
 from ..trajectory import Trajectory
 from . import linear
-from .newton import solve_reduced
+from .newton import residual_floor, solve_reduced
 from .static import StaticProblem, StaticSettings, solve_static
 
 INTEGRATORS = ("newmark", "generalized_alpha")
@@ -47,11 +48,13 @@ class DynamicSettings:
     initial_velocity: np.ndarray | None = None  # (3,) [m/s] for start = "velocity"
     dt_min: float = 1e-7
     dt_max: float | None = None  # default: one frame
-    target_iterations: int = 4
+    target_iterations: int = 6
+    error_tolerance: float = 1e-4  # local position error per step, relative to the longest rod
+    energy_tolerance: float = 0.02  # largest energy gain of one step, relative to the energy scale
     growth: float = 1.5
     shrink: float = 0.5
     max_iterations: int = 12
-    residual_tolerance: float = 1e-8
+    residual_tolerance: float = 1e-7
     increment_tolerance: float = 1e-12
     line_search: bool = True
     static: StaticSettings = field(default_factory=StaticSettings)
@@ -106,12 +109,17 @@ class DynamicSolver:
         self.settings = settings
         self.problem = StaticProblem(model)
         self.assembler = self.problem.assembler
-        self.element_mass = element_mass(model.mesh)
-        self.mass = self.assembler.matrix(self.element_mass)
+        mesh = model.mesh
+        self.mass = BlockMatrix(element_mass(mesh), mesh.element_dofs, mesh.dof_count)
         self.alpha_m, self.alpha_f, self.beta, self.gamma = coefficients(settings)
         grav = replace(model, loads=(), constraints=())
         self.gravity_force = model.mesh.scatter(element_dead_loads(grav))
         self.gravity_offset = self._gravity_offset()
+        self.floor = residual_floor(mesh)
+        self._translations = (np.arange(mesh.dof_count) % 7) < 3  # u, v, w of every node
+        self._length = max(rod.length for rod in model.rods)
+        total_mass = float(np.sum(mesh.mass_per_length * mesh.element_length))
+        self._energy_scale = total_mass * float(np.linalg.norm(model.gravity)) * self._length
 
     # ---------------------------------------------------------------- energies
     def _gravity_offset(self) -> float:
@@ -134,10 +142,9 @@ class DynamicSolver:
         d = self.model.damping
         if not d.active:
             return None
-        c = d.alpha * self.mass
         if d.beta > 0:
-            c = c + d.beta * self.assembler.force_and_tangent(q)[1]
-        return c
+            return self.mass.combine(d.alpha, self.assembler.force_and_blocks(q)[1], d.beta)
+        return self.mass.combine(d.alpha, self.mass, 0.0)
 
     def step(self, state: State, dt: float) -> tuple[State, dict]:
         """One step from state to state.t + dt. Raises ConvergenceError if Newton fails."""
@@ -161,37 +168,63 @@ class DynamicSolver:
             inertia = self.mass @ ((1.0 - am) * a1 + am * a0)
             if with_tangent:
                 r, k = self.problem.residual_and_tangent(qf, 1.0)
-                k = m_coef * self.mass + (1.0 - af) * k
+                k = self.mass.combine(m_coef, k, 1.0 - af)
             else:
                 r, k = self.problem.residual(qf, 1.0), None
             r = r + inertia
             if damping is not None:
                 r = r + damping @ ((1.0 - af) * v1 + af * v0)
                 if with_tangent:
-                    k = k + c_coef * damping
+                    k = k.combine(1.0, damping, c_coef)
             return r, k
 
-        # force scale of the step: loads, inertia of the current motion, internal forces
+        # force scale of the step: loads, inertia of the current motion, support reactions
         scale = max(np.linalg.norm(self.problem.dead), np.linalg.norm(self.mass @ a0),
-                    np.linalg.norm(self.mass @ v0) / dt, np.linalg.norm(self.assembler.force(q0)), 1e-300)
+                    np.linalg.norm(self.mass @ v0) / dt,
+                    0.0 if state.reaction is None else np.linalg.norm(state.reaction), 1e-300)
         guess = q0 + dt * v0 + 0.5 * dt * dt * a0
         q1, info = solve_reduced(
             lambda x: balance(x, True), lambda x: balance(x, False)[0], reduction, guess,
             self.settings, lambda x: scale, where=f"t = {t1:.6g} s (dt = {dt:.3g} s)",
+            element_dofs=self.model.mesh.element_dofs, floor=self.floor,
         )
         a1, v1 = kinematics(q1)
-        reaction = balance(q1, False)[0]
+        v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1)
+        reaction = info.pop("residual_vector")
         previous = state.reaction if state.reaction is not None else reaction
         info["driver_work"] = float(0.5 * (reaction + previous) @ (q1 - q0))
-        return State(q1, v1, a1, t1, reaction), info
+        new = State(q1, v1, a1, t1, reaction)
+        self.check_energy(state, new, info["driver_work"])
+        return new, info
+
+    def check_energy(self, old: State, new: State, driver_work: float) -> None:
+        """Reject a step that creates energy: kinetic + strain + potential of the dead loads
+        may not grow by more than `energy_tolerance` of the energy scale beyond the supports'
+        work. Newmark conserves energy on linear problems and Rayleigh damping only removes it,
+        so a gain means Newton found a spurious solution of a too-large nonlinear step.
+        (Generalized-alpha is left out: its high modes may gain within a step before decaying.)"""
+        if self.problem.moments or self.settings.integrator != "newmark":
+            return  # point moments do work of no potential
+        e_old, e_new = self.energies(old), self.energies(new)
+        other = self.problem.dead - self.gravity_force
+        gain = sum(e_new.values()) - sum(e_old.values()) - driver_work - other @ (new.q - old.q)
+        # the supports' work is a trapezoid estimate, poor when they start abruptly: allow for it
+        scale = max(e_old["kinetic"], e_new["kinetic"], abs(e_old["strain"]), abs(e_new["strain"]),
+                    self._energy_scale, 10.0 * abs(driver_work), 1e-300)
+        if gain > self.settings.energy_tolerance * scale:
+            raise ConvergenceError(f"step to t = {new.t:.6g} s gained {gain:.3g} J of energy (scale {scale:.3g} J)")
+
+    def error_factor(self, old: State, new: State, dt: float) -> float:
+        """Step factor from the local error of the displacements (not slopes or roll), aiming
+        at `error_tolerance` times the longest rod: (tol / err)^(1/3) for a third-order error."""
+        err = error_estimate(self.beta, dt, old.a, new.a)[self._translations]
+        size = float(np.max(np.abs(err))) if err.size else 0.0
+        tol = self.settings.error_tolerance * self._length
+        if size <= 1e-300:
+            return self.settings.growth
+        return float(np.clip(0.9 * (tol / size) ** (1.0 / 3.0), self.settings.shrink, self.settings.growth))
 
     # ---------------------------------------------------------------- start
-    def prescribed_motion(self, t: float, near: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Particular solution of the constraints and its first two time derivatives at t."""
-        h = 1e-4
-        qp = [reduce(self.model, 1.0, t + d, near=near).particular for d in (-h, 0.0, h)]
-        return qp[1], (qp[2] - qp[0]) / (2 * h), (qp[2] - 2 * qp[1] + qp[0]) / (h * h)
-
     def initial_state(self) -> State:
         s = self.settings
         n = self.model.mesh.dof_count
@@ -199,9 +232,9 @@ class DynamicSolver:
             q = solve_static(self.model, s.static).q[-1]
         else:
             q = reduce(self.model, 1.0, 0.0).particular
-        _, vp, ap = self.prescribed_motion(0.0, q)
+        vp, ap = self.model.constraint_system.consistent_rates(q, np.zeros(n), np.zeros(n), 0.0)
         red = reduce(self.model, 1.0, 0.0, near=q)
-        z, zt = red.basis, red.basis.T.tocsr()
+        system = linear.ReducedSystem(red.basis, self.model.mesh.element_dofs)
         v = vp.copy()
         if s.start == "velocity":
             v_nodes = np.zeros(n)
@@ -210,12 +243,12 @@ class DynamicSolver:
                 frames = rod.centerline.evaluate(rod.node_s).frames
                 dofs = np.array([mesh.node_dofs(i, j) for j in range(rod.node_count)])
                 v_nodes[dofs[:, 0:3]] = frames @ np.asarray(s.initial_velocity, dtype=float)
-            v = vp + z @ (zt @ (v_nodes - vp))
+            v = vp + system.expand(system.project(v_nodes - vp))
         damping = self.damping_matrix(q)
         rhs = -(self.problem.residual(q, 1.0) + self.mass @ ap)
         if damping is not None:
             rhs -= damping @ v
-        a = ap + z @ linear.solve(zt @ self.mass @ z, zt @ rhs)
+        a = ap + system.expand(system.solve(self.mass, system.project(rhs)))
         reaction = self.problem.residual(q, 1.0) + self.mass @ a
         if damping is not None:
             reaction += damping @ v
@@ -254,8 +287,10 @@ class DynamicSolver:
             steps.append({"time": new.t, "dt": h, "iterations": info["iterations"],
                           "residual": info["residuals"][-1] if info["residuals"] else 0.0})
             if s.adaptive:
-                ratio = s.target_iterations / max(info["iterations"], 1)
-                dt = float(np.clip(dt * np.clip(ratio, s.shrink, s.growth), s.dt_min, s.max_step))
+                factor = min(step_factor(info["iterations"], s), self.error_factor(state, new, h))
+                dt = float(np.clip(dt * factor, s.dt_min, s.max_step))
+            else:
+                dt = min(s.dt, s.max_step)  # a cut step does not shrink the rest of the run
             state = new
             if abs(state.t - t_frame) <= 1e-9 * max(h, 1e-12):
                 state.t = t_frame
@@ -273,6 +308,25 @@ class DynamicSolver:
             status, message, _time.perf_counter() - wall, load_factor=np.ones(len(frames)),
             qdot=np.array([f.v for f in frames]), qddot=np.array([f.a for f in frames]), series=series,
         )
+
+
+def error_estimate(beta: float, dt: float, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
+    """Local truncation error of a Newmark step (Zienkiewicz & Xie 1991):
+    e = (beta - 1/6) dt^2 (a1 - a0). For beta = 1/4 the method is second-order and e ~ dt^3."""
+    return (beta - 1.0 / 6.0) * dt * dt * (a1 - a0)
+
+
+def step_factor(iterations: int, settings: DynamicSettings) -> float:
+    """Step-size factor from the Newton iteration count (paper 5.2): grow while Newton needs
+    fewer iterations than the target, shrink when it needs more, keep it at the target. Newton's
+    count does not fall with dt below some size (the axial spike of slender rods costs a fixed
+    couple of iterations), so a rule that shrinks at the target would drive dt to zero."""
+    target = settings.target_iterations
+    if iterations < target:
+        return min(settings.growth, (target / max(iterations, 1)) ** 0.5)
+    if iterations > target:
+        return max(settings.shrink, target / iterations)
+    return 1.0
 
 
 def solve_dynamic(model, settings: DynamicSettings, *, progress=None) -> Trajectory:

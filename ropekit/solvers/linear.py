@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sl
+from scipy.linalg import lapack
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
+
+from ..fem.blocks import BlockMatrix, ReducedOperator
 
 MAX_BANDWIDTH = 96
 """Above this half-bandwidth (after reordering) the sparse LU is used."""
@@ -26,7 +29,22 @@ def _bandwidths(coo: sp.coo_matrix) -> tuple[int, int]:
 def _banded(coo: sp.coo_matrix, rhs: np.ndarray, lower: int, upper: int) -> np.ndarray:
     ab = np.zeros((lower + upper + 1, coo.shape[0]))
     ab[upper + coo.row - coo.col, coo.col] = coo.data  # entries are unique (summed duplicates)
-    return sl.solve_banded((lower, upper), ab, rhs, check_finite=False, overwrite_ab=True, overwrite_b=False)
+    return solve_banded(ab, lower, upper, rhs)
+
+
+def solve_banded(ab: np.ndarray, lower: int, upper: int, rhs: np.ndarray) -> np.ndarray:
+    """x with A x = rhs for A in LAPACK banded layout (lower + upper + 1, n); LU with partial
+    pivoting (LAPACK gbsv, called directly: the scipy wrapper's checks cost more than the solve
+    for small rods). Raises np.linalg.LinAlgError when A is singular."""
+    n = ab.shape[1]
+    work = np.zeros((2 * lower + upper + 1, n), order="F")
+    work[lower:] = ab
+    _, _, x, info = lapack.dgbsv(lower, upper, work, rhs, overwrite_ab=True, overwrite_b=False)
+    if info > 0:
+        raise np.linalg.LinAlgError("singular matrix")
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of gbsv")
+    return x
 
 
 def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
@@ -48,3 +66,33 @@ def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
         x[perm] = _banded(permuted, rhs[perm], lower, upper)
         return x
     return spla.splu(csr.tocsc()).solve(rhs)
+
+
+class ReducedSystem:
+    """Solves Z^T A Z y = b for one constraint basis Z, with A a BlockMatrix or a sparse matrix:
+    straight from the element blocks into a banded LU when the reduced matrix is narrow, through
+    scipy.sparse otherwise."""
+
+    def __init__(self, basis: sp.csr_matrix, element_dofs: np.ndarray) -> None:
+        self.basis = basis
+        self.operator = ReducedOperator(basis, element_dofs)
+        self._zt = None
+
+    def project(self, r: np.ndarray) -> np.ndarray:
+        """Z^T r."""
+        return self.operator.transpose_apply(r)
+
+    def expand(self, y: np.ndarray) -> np.ndarray:
+        """Z y."""
+        return self.operator.apply(y)
+
+    def solve(self, matrix, rhs: np.ndarray) -> np.ndarray:
+        op = self.operator
+        if op.m == 0:
+            return np.zeros(0)
+        if isinstance(matrix, BlockMatrix) and op.banded:
+            return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)
+        if self._zt is None:
+            self._zt = self.basis.T.tocsr()
+        full = matrix.tocsr() if isinstance(matrix, BlockMatrix) else matrix
+        return solve(self._zt @ full @ self.basis, rhs)

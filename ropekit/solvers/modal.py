@@ -18,6 +18,7 @@ def tangent_eigenvalues(model, q: np.ndarray, load_factor: float = 1.0, count: i
     """
     problem = problem or StaticProblem(model)
     _, k = problem.residual_and_tangent(q, load_factor)
+    k = k.tocsr()
     z = reduce(model, load_factor).basis
     kr = (z.T @ k @ z).tocsc()
     sym = 0.5 * (kr + kr.T)

@@ -17,8 +17,11 @@ from . import linear
 GROWTH_LIMIT = 1e8
 """Residual growth over one Newton step beyond which the line search backtracks."""
 
+DIVERGENCE_LIMIT = 1e6
+"""From the fourth iterate on, a residual this many times the first one stops Newton early."""
 
-def line_search(residual_and_tangent: Callable, residual: Callable, zt, q: np.ndarray,
+
+def line_search(residual_and_tangent: Callable, residual: Callable, system, q: np.ndarray,
                 dq: np.ndarray, norm: float):
     """A safeguarding backtrack: the full Newton step unless it blows the residual up.
 
@@ -29,35 +32,47 @@ def line_search(residual_and_tangent: Callable, residual: Callable, zt, q: np.nd
     accepted point, or None when it backtracked) so the full step costs no extra assembly.
     """
     r, k = residual_and_tangent(q + dq)
-    trial = float(np.linalg.norm(zt @ r))
+    trial = float(np.linalg.norm(system.project(r)))
     if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
         return 1.0, (r, k)
     alpha = 0.5
     for _ in range(7):
-        trial = float(np.linalg.norm(zt @ residual(q + alpha * dq)))
+        trial = float(np.linalg.norm(system.project(residual(q + alpha * dq))))
         if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
             break
         alpha *= 0.5
     return alpha, None
 
 
+def residual_floor(mesh) -> float:
+    """Round-off level of the internal force [N]: e = |a| - 1 carries an absolute error of a
+    few machine epsilons, which the axial stiffness EA / l turns into force, summed over the
+    elements. Slender rods are stiff enough axially for this to exceed a relative tolerance."""
+    axial = mesh.stiffness[:, 0] / mesh.element_length
+    return float(4.0 * np.finfo(float).eps * axial.max() * np.sqrt(mesh.element_count))
+
+
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
-                  q: np.ndarray, settings, load_norm: Callable, where: str):
+                  q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
+                  floor: float = 0.0):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
-    `settings` provides max_iterations, residual_tolerance, increment_tolerance, line_search.
-    Returns (q, {"iterations", "residuals"}) or raises ConvergenceError naming `where`.
+    `settings` provides max_iterations, residual_tolerance, increment_tolerance, line_search;
+    `element_dofs` (E, 14) lets tangents given as element blocks be reduced without assembly.
+    `floor` is the residual's round-off level (see `residual_floor`): a tolerance below it would
+    never be met.
+    Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
+    at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
-    z = reduction.basis
-    zt = z.T.tocsr()
-    q = reduction.particular + z @ (zt @ (q - reduction.particular))
+    system = linear.ReducedSystem(reduction.basis, element_dofs)
+    q = reduction.particular + system.expand(system.project(q - reduction.particular))
     history: list[float] = []
     scale = None
     evaluated = None
     for it in range(settings.max_iterations + 1):
         r, k = evaluated if evaluated is not None else residual_and_tangent(q)
-        rr = zt @ r
+        rr = system.project(r)
         norm = float(np.linalg.norm(rr))
         if not np.isfinite(norm):
             break
@@ -65,27 +80,29 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             # loads set the scale; a problem driven only by prescribed motion uses its first residual
             scale = load_norm(q) or max(norm, 1e-300)
         history.append(norm)
-        if norm <= settings.residual_tolerance * scale:
-            return q, {"iterations": it, "residuals": history}
+        if it >= 3 and norm > DIVERGENCE_LIMIT * history[0]:
+            break  # diverging: fail now so the caller can cut its step
+        if norm <= max(settings.residual_tolerance * scale, floor):
+            return q, {"iterations": it, "residuals": history, "residual_vector": r}
         if it == settings.max_iterations:
             break
         try:
-            dy = linear.solve(zt @ k @ z, -rr)
+            dy = system.solve(k, -rr)
         except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular factor
             raise ConvergenceError(f"singular tangent at {where}: {exc}") from exc
         if not np.all(np.isfinite(dy)):
             raise ConvergenceError(f"singular tangent at {where}")
-        dq = z @ dy
+        dq = system.expand(dy)
         if settings.line_search:
-            alpha, evaluated = line_search(residual_and_tangent, residual, zt, q, dq, norm)
+            alpha, evaluated = line_search(residual_and_tangent, residual, system, q, dq, norm)
         else:
             alpha, evaluated = 1.0, None
         q = q + alpha * dq
         if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
                 norm <= 1e3 * settings.residual_tolerance * scale:
             r_final = evaluated[0] if evaluated is not None else residual(q)
-            history.append(float(np.linalg.norm(zt @ r_final)))
-            return q, {"iterations": it + 1, "residuals": history}
+            history.append(float(np.linalg.norm(system.project(r_final))))
+            return q, {"iterations": it + 1, "residuals": history, "residual_vector": r_final}
     last = f"{history[-1]:.3e}" if history else "non-finite"
     raise ConvergenceError(
         f"Newton did not converge at {where} in {settings.max_iterations} iterations "

@@ -19,7 +19,7 @@ from ..errors import ConvergenceError, ModelError
 from ..fem.assembly import Assembler
 from ..fem.loads import MomentLoads, dead_load_vector
 from ..trajectory import Trajectory
-from .newton import solve_reduced
+from .newton import residual_floor, solve_reduced
 
 
 @dataclass(frozen=True)
@@ -56,12 +56,14 @@ class StaticProblem:
         return r
 
     def residual_and_tangent(self, q: np.ndarray, lam: float):
-        f, k = self.assembler.force_and_tangent(q)
+        """Residual (ndof,) and tangent (a BlockMatrix: element blocks plus the moment loads'
+        stiffness as extra entries) at q and load factor lam."""
+        f, k = self.assembler.force_and_blocks(q)
         r = f - lam * self.dead
         if self.moments:
             fm, km = self.moments.evaluate(q)
             r -= lam * fm
-            k = k - lam * km
+            k.extra = (-lam * km).tocoo()
         return r, k
 
     def load_norm(self, q: np.ndarray, lam: float) -> float:
@@ -78,6 +80,7 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
         lambda x: problem.residual_and_tangent(x, lam),
         lambda x: problem.residual(x, lam),
         red, q, settings, lambda x: problem.load_norm(x, lam), where=f"load factor {lam:.6g}",
+        element_dofs=problem.model.mesh.element_dofs, floor=residual_floor(problem.model.mesh),
     )
 
 
@@ -110,6 +113,7 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
                 ) from exc
             continue
         lam, q = target, q_new
+        info.pop("residual_vector", None)
         lams.append(lam)
         states.append(q.copy())
         stats.append({"load_factor": lam, **info})

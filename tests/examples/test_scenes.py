@@ -1,5 +1,5 @@
 """Every shipped scene runs through the command line and gives sane, and where known correct,
-results."""
+results. Scenes too slow for the test suite run a shortened copy in-process (SHORTENED)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,21 @@ import math
 import os
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from ropekit.run import run_scene
+from ropekit.scene import scene_from_dict
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
+
+SHORTENED = {"rotor_spinup": 0.5}
+"""Duration [s] of the copy that the test runs, for scenes whose full run takes too long here
+(the 4 s spin-up takes about 30 s of compute)."""
 
 
 def _tip(summary: dict, at="end") -> np.ndarray:
@@ -60,6 +68,57 @@ def _cable(summary, result):
     np.testing.assert_allclose(_tip(summary), [1.0, 0.0, 0.0], atol=1e-9)  # the pinned end stays
 
 
+def _energy_balance(summary) -> np.ndarray:
+    """kinetic + strain + gravity - driver_work per frame, less its value at t = 0 [J]."""
+    e = {k: np.array(v) for k, v in summary["energy"].items()}
+    total = e["kinetic"] + e["strain"] + e["gravity"] - e["driver_work"]
+    return total - total[0]
+
+
+def _rotor(summary, result):
+    # Duan, Li & Pai (2013) 5.2: the blade of blade_gravity.toml on a hub spun up at 2 pi rad/s^2
+    positions = result["blade/positions"]
+    assert 0.124 < -positions[0, -1, 2] < 0.128  # the static start: the blade's sag of 12.6 cm
+    t = summary["time"]
+    angle = 0.5 * 2 * math.pi * t * t
+    hub = next(p for p in summary["probes"] if p["at"] == "start")
+    np.testing.assert_allclose(hub["position"], [0, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(hub["frame"][0], [math.cos(angle), math.sin(angle), 0], atol=1e-6)
+    tip = _tip(summary)
+    # in-plane the blade is stiff: its tip follows the hub within a fraction of a degree
+    assert abs(math.degrees(math.atan2(tip[1], tip[0]) - angle)) < 0.5
+    work = summary["energy"]["driver_work"][-1]
+    assert work > 0
+    assert abs(_energy_balance(summary)).max() < 0.01 * work  # no damping: the hub's work is all kept
+
+
+def _pendulum(summary, result):
+    positions = result["rope/positions"]
+    np.testing.assert_allclose(positions[:, 0], 0.0, atol=1e-9)  # the pin holds
+    assert abs(positions[..., 1]).max() < 1e-9  # the swing stays in the x-z plane
+    assert positions[:, -1, 2].min() < -0.9  # the tip falls by about the rope's length ...
+    assert _tip(summary)[0] < -0.5  # ... and swings past the bottom
+    segments = np.linalg.norm(np.diff(positions, axis=1), axis=2)
+    assert abs(segments / (1.0 / 16) - 1).max() < 0.02  # chords of a nearly inextensible rope
+    kinetic = np.array(summary["energy"]["kinetic"])
+    assert kinetic.max() > 0.3  # most of the 0.46 J of gravitational energy becomes motion
+    assert abs(_energy_balance(summary)).max() < 0.01 * kinetic.max()
+    assert abs(np.array(summary["energy"]["driver_work"])).max() < 1e-6  # a pin at rest does no work
+
+
+def _handle(summary, result):
+    handle = next(p for p in summary["probes"] if p["at"] == "start")
+    # after the last key (0.4 s) the handle holds its final pose: lifted, end pitched up 30 degrees
+    np.testing.assert_allclose(handle["position"], [0.1, 0, 0.15], atol=1e-9)
+    np.testing.assert_allclose(handle["frame"][0], [math.cos(math.pi / 6), 0, math.sin(math.pi / 6)], atol=1e-6)
+    np.testing.assert_allclose(result["cable/positions"][0, 0], [0, 0, 0], atol=1e-9)
+    energy = summary["energy"]
+    assert energy["driver_work"][-1] > 0.05  # the handle lifts the cable
+    assert energy["gravity"][-1] > energy["gravity"][0]
+    assert _energy_balance(summary)[-1] < 1e-6  # damping only takes energy away
+    assert abs(result["cable/positions"][..., 1]).max() < 1e-9
+
+
 CHECKS = {
     "cantilever_tip_load": _cantilever,
     "blade_gravity": _blade,
@@ -67,6 +126,9 @@ CHECKS = {
     "ring_hanging": _ring,
     "helix_spring": _spring,
     "cable_drape": _cable,
+    "rotor_spinup": _rotor,
+    "pendulum_rope": _pendulum,
+    "handle_keyframes": _handle,
 }
 
 
@@ -74,23 +136,48 @@ def test_every_scene_has_a_check():
     assert sorted(CHECKS) == sorted(p.stem for p in SCENES)
 
 
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "ropekit", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
 @pytest.mark.parametrize("scene", SCENES, ids=[p.stem for p in SCENES])
 def test_scene_runs(scene, tmp_path):
     out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run([sys.executable, "-m", "ropekit", "run", str(scene), "-o", str(out), "--quiet"],
-                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
+    doc = tomllib.loads(scene.read_text(encoding="utf-8"))
+    if scene.stem in SHORTENED:
+        proc = _cli("check", str(scene), cwd=tmp_path)  # the full scene through the command line
+        assert proc.returncode == 0, proc.stderr
+        doc["analysis"]["duration"] = SHORTENED[scene.stem]
+        run_scene(scene_from_dict(doc, source=str(scene)), out)
+    else:
+        proc = _cli("run", str(scene), "-o", str(out), "--quiet", cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout == "" and proc.stderr == ""
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed", summary["message"]
     assert summary["scene"] == scene.stem
-    assert summary["load_factor"] == pytest.approx(1.0)
     assert summary["wall_seconds"] < 30
-    assert all(step["iterations"] <= 25 for step in summary["steps"])
     with np.load(out / "result.npz") as npz:
         result = dict(npz)
     for key, value in result.items():
         assert np.all(np.isfinite(value)), key
+    analysis = doc.get("analysis", {})
+    if analysis.get("kind", "static") == "static":
+        assert summary["load_factor"] == pytest.approx(1.0)
+        assert all(step["iterations"] <= 25 for step in summary["steps"])
+    else:
+        duration, fps = analysis["duration"], analysis.get("fps", 30)
+        frames = math.floor(duration * fps + 1e-9) + 1
+        assert summary["frames"] == frames and summary["time"] == pytest.approx((frames - 1) / fps)
+        np.testing.assert_allclose(result["time"], np.arange(frames) / fps, rtol=0, atol=1e-12)
+        steps = summary["steps"]
+        assert steps["count"] == len(steps["time"]) == len(steps["dt"]) == len(steps["iterations"]) > 0
+        assert np.all(np.diff(steps["time"]) > 0) and steps["time"][-1] == pytest.approx(summary["time"])
+        assert max(steps["iterations"]) <= analysis.get("max_iterations", 12)
+        assert all(len(v) == frames for v in summary["energy"].values())
+        np.testing.assert_allclose(result["energy/kinetic"], summary["energy"]["kinetic"])
     for probe in summary["probes"]:
         frame = np.array(probe["frame"])
         np.testing.assert_allclose(frame @ frame.T, np.eye(3), atol=1e-9)

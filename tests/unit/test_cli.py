@@ -54,6 +54,37 @@ probes = [{ rod = "beam", at = "end" }]
 """
 
 
+DYNAMIC = """\
+[scene]
+name = "swing"
+gravity = [0, 0, -9.81]
+
+[materials.rubber]
+youngs_modulus = 20e6
+poisson_ratio = 0.45
+density = 1200
+
+[rods.rope]
+material = "rubber"
+elements = 4
+section = { shape = "circle", diameter = 0.01 }
+centerline = { kind = "line", start = [0, 0, 0], end = [0.5, 0, 0], up = [0, 1, 0] }
+
+[[constraints]]
+kind = "pin"
+rod = "rope"
+at = "start"
+
+[analysis]
+kind = "dynamic"
+duration = 0.1
+fps = 50
+
+[output]
+probes = [{ rod = "rope", at = "end" }]
+"""
+
+
 def ropekit(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, "-m", "ropekit", *args], cwd=cwd, env=env, capture_output=True,
@@ -83,6 +114,10 @@ def good_scene(tmp_path: Path) -> Path:
      ["bad.toml: rods.beam.section.diameter: must be a positive number, got -1"]),
     (GOOD.replace('at = "end"\nforce', 'at = 2.5\nforce'), ["bad.toml: loads[0].at:", "lies outside rod 'beam'"]),
     (GOOD.replace("[analysis]", "[analysis\n"), ["bad.toml: invalid TOML:", "line"]),
+    (DYNAMIC.replace("duration = 0.1", "duration = 0.1\nrho_inf = 0.5"),
+     ['bad.toml: analysis.rho_inf: applies only to integrator = "generalized_alpha"']),
+    (DYNAMIC.replace('kind = "pin"', 'kind = "fix"\nvalues = { u = 0 }\nmotion = { kind = "spin" }'),
+     ["bad.toml: constraints[0].motion: only a pin or a clamp can move"]),
 ])
 def test_bad_scene_is_one_line_and_writes_nothing(tmp_path, text, fragments):
     (tmp_path / "bad.toml").write_text(text)
@@ -152,6 +187,38 @@ def test_solver_failure_exits_1_with_partial_results(tmp_path, good_scene):
     assert summary["result"] == "result.npz" and summary["load_factor"] == 0.0
     with np.load(tmp_path / "failed" / "result.npz") as result:
         assert result["time"].tolist() == [0.0]
+
+
+def test_dynamic_run_reports_progress_on_stderr(tmp_path):
+    (tmp_path / "swing.toml").write_text(DYNAMIC)
+    proc = ropekit("check", "swing.toml", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout.splitlines() == [
+        "OK swing.toml: scene 'swing': 1 rod, 4 elements, 35 DOFs, 1 constraint, 0 loads, "
+        "dynamic analysis of 0.1 s at 50 fps (newmark, start rest)"]
+    proc = ropekit("run", "swing.toml", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout.splitlines()
+    assert out[0].startswith("running swing.toml: scene 'swing'") and out[-1].startswith("completed in ")
+    assert len(out) == 2
+    progress = proc.stderr.splitlines()  # not a terminal: a line per tenth of the duration (one per frame here)
+    assert len(progress) == 5 and progress[-1].startswith("  t = 0.1 / 0.1 s, frame 5/5, ")
+    assert progress[-1].endswith(" steps")
+    summary = json.loads((tmp_path / "out" / "swing" / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["frames"] == 6
+    assert progress[-1] == f"  t = 0.1 / 0.1 s, frame 5/5, {summary['steps']['count']} steps"
+    proc = ropekit("run", "swing.toml", "-q", "-o", "quiet", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout == "" and proc.stderr == ""
+    assert (tmp_path / "quiet" / "result.npz").exists()
+
+
+def test_dynamic_failure_exits_1_with_partial_results(tmp_path):
+    (tmp_path / "swing.toml").write_text(DYNAMIC.replace("fps = 50", "fps = 50\nmax_iterations = 1\n"
+                                                                     "tolerance = 1e-14\ndt_min = 1e-3"))
+    proc = ropekit("run", "swing.toml", "-o", "failed", "-q", cwd=tmp_path)
+    assert proc.returncode == 1
+    assert_one_error_line(proc, "dynamic run failed at t = 0 s", "did not converge")
+    summary = json.loads((tmp_path / "failed" / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["frames"] == 1 and summary["result"] == "result.npz"
 
 
 def test_console_script(tmp_path, good_scene):

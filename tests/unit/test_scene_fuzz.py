@@ -128,9 +128,22 @@ rods = st.fixed_dictionaries({
     "material": st.sampled_from(["steel"] * 7 + ["steal"]), "elements": st.integers(2, 12),
     "section": sections, "centerline": centerlines,
 })
+times = st.one_of(st.lists(st.floats(-1, 3), min_size=0, max_size=4),
+                  st.lists(st.integers(0, 3), min_size=2, max_size=4, unique=True).map(sorted))
+quaternions = st.lists(st.one_of(st.lists(st.floats(-1, 1), min_size=4, max_size=4),
+                                 st.lists(st.integers(-1, 1), min_size=3, max_size=5)), max_size=4)
+motions = st.one_of(
+    st.fixed_dictionaries({"kind": st.just("spin"), "axis": vectors},
+                          optional={"omega0": numbers, "alpha": st.floats(-10, 10), "times": times,
+                                    "omega": st.lists(st.floats(-20, 20), max_size=4)}),
+    st.fixed_dictionaries({"kind": st.just("keyframes"), "times": times},
+                          optional={"positions": st.lists(vectors, max_size=4), "rotations": quaternions,
+                                    "interpolation": st.sampled_from(["smooth", "linear", "cubic"])}),
+)
 constraints = st.one_of(
     st.fixed_dictionaries({"kind": st.sampled_from(["pin", "clamp"]), "rod": rod_names, "at": locations},
-                          optional={"position": vectors, "direction": vectors, "roll": st.floats(-180, 180)}),
+                          optional={"position": vectors, "direction": vectors, "roll": st.floats(-180, 180),
+                                    "motion": motions}),
     st.fixed_dictionaries({"kind": st.just("fix"), "rod": rod_names, "at": locations,
                            "values": st.dictionaries(st.sampled_from(["u", "w", "dv", "phi"]), st.floats(-1, 1),
                                                      max_size=3)}),
@@ -158,10 +171,25 @@ scene_parts = st.fixed_dictionaries(
                                                      "gravity": vectors}),
         "constraints": st.lists(constraints, max_size=3),
         "loads": st.lists(loads, max_size=2),
-        "analysis": st.fixed_dictionaries({}, optional={"kind": st.sampled_from(["static"] * 5 + ["dynamic"]),
-                                                        "load_steps": st.integers(0, 20),
-                                                        "tolerance": st.floats(0, 1e-3),
-                                                        "line_search": st.booleans()}),
+        "analysis": st.one_of(
+            st.fixed_dictionaries({}, optional={"kind": st.sampled_from(["static"] * 5 + ["dynamic"]),
+                                                "load_steps": st.integers(0, 20),
+                                                "tolerance": st.floats(0, 1e-3),
+                                                "line_search": st.booleans()}),
+            st.fixed_dictionaries({"kind": st.sampled_from(["dynamic"] * 5 + ["static"])}, optional={
+                "duration": st.one_of(st.floats(0, 10), numbers), "dt": st.floats(0, 0.1), "fps": numbers,
+                "integrator": st.sampled_from(["newmark", "generalized_alpha", "euler"]),
+                "rho_inf": st.floats(-0.5, 1.5), "adaptive": st.booleans(),
+                "start": st.sampled_from(["rest", "static", "velocity", "moving"]), "initial_velocity": vectors,
+                "dt_min": st.floats(0, 0.01), "dt_max": st.floats(0, 0.1), "target_iterations": st.integers(0, 30),
+                "max_iterations": st.integers(0, 30), "tolerance": st.floats(0, 1e-3), "load_steps": st.integers(0, 5),
+            }),
+        ),
+        "damping": st.one_of(
+            st.fixed_dictionaries({}, optional={"alpha": numbers, "beta": st.floats(-1e-3, 1e-2)}),
+            st.fixed_dictionaries({}, optional={"ratios": st.lists(st.floats(-0.1, 1), max_size=3),
+                                                "frequencies": st.lists(st.floats(-1, 100), max_size=3)}),
+        ),
         "output": st.fixed_dictionaries({}, optional={"dir": st.text(max_size=5), "probes": st.lists(
             st.fixed_dictionaries({"rod": rod_names, "at": locations}), max_size=2)}),
     },

@@ -12,9 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ropekit import Arc, Circle, Clamp, Curve, DistributedForce, Fix, Helix, Joint, Line, Pin, PointForce, PointMoment
+from ropekit import (
+    Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Pin, PointForce,
+    PointMoment, Spin,
+)
 from ropekit.errors import SceneError
 from ropekit.scene import load_scene, scene_from_dict, schema
+from ropekit.solvers.dynamic import DynamicSettings
 from ropekit.solvers.static import StaticSettings
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -176,6 +180,72 @@ def test_load_scene_reads_toml(tmp_path):
     assert isinstance(scene.model.rods[0].centerline, Line)
 
 
+def test_dynamic_analysis_settings():
+    doc = base()
+    doc["analysis"] = {"kind": "dynamic", "duration": 2.5}
+    defaults = DynamicSettings(duration=2.5)
+    settings = scene_from_dict(doc).analysis.settings
+    assert scene_from_dict(doc).analysis.kind == "dynamic"
+    for key in ("duration", "dt", "fps", "integrator", "rho_inf", "adaptive", "start", "initial_velocity", "dt_min",
+                "dt_max", "target_iterations", "max_iterations", "residual_tolerance", "line_search", "static"):
+        assert getattr(settings, key) == getattr(defaults, key), key
+    doc["analysis"] = {"kind": "dynamic", "duration": 4, "dt": 0.002, "fps": 100, "integrator": "generalized_alpha",
+                       "rho_inf": 0.5, "adaptive": False, "start": "static", "load_steps": 3, "dt_min": 1e-6,
+                       "dt_max": 0.005, "target_iterations": 3, "max_iterations": 9, "tolerance": 1e-7,
+                       "line_search": False}
+    s = scene_from_dict(doc).analysis.settings
+    assert (s.duration, s.dt, s.fps, s.integrator, s.rho_inf, s.adaptive, s.start) == \
+        (4.0, 0.002, 100.0, "generalized_alpha", 0.5, False, "static")
+    assert (s.dt_min, s.dt_max, s.target_iterations, s.max_iterations, s.residual_tolerance, s.line_search) == \
+        (1e-6, 0.005, 3, 9, 1e-7, False)
+    assert s.static.load_steps == 3 and s.static.line_search is False
+    doc["analysis"] = {"kind": "dynamic", "duration": 1, "start": "velocity", "initial_velocity": [0, 1, 2]}
+    s = scene_from_dict(doc).analysis.settings
+    assert s.start == "velocity" and s.initial_velocity.tolist() == [0.0, 1.0, 2.0]
+
+
+def test_damping():
+    doc = base()
+    assert scene_from_dict(doc).model.damping == Damping()
+    doc["damping"] = {"alpha": 0.5}
+    assert scene_from_dict(doc).model.damping == Damping(0.5, 0.0)
+    doc["damping"] = {"alpha": 0.5, "beta": 1e-4}
+    assert scene_from_dict(doc).model.damping == Damping(0.5, 1e-4)
+    doc["damping"] = {"ratios": [0.02, 0.05], "frequencies": [1, 20]}
+    damping = scene_from_dict(doc).model.damping
+    expected = Damping.from_ratios((0.02, 0.05), (1.0, 20.0))
+    assert damping.alpha == pytest.approx(expected.alpha) and damping.beta == pytest.approx(expected.beta)
+    for f, z in ((1.0, 0.02), (20.0, 0.05)):
+        w = 2 * math.pi * f
+        assert damping.alpha / (2 * w) + damping.beta * w / 2 == pytest.approx(z)
+
+
+def test_motions():
+    doc = base()
+    doc["constraints"] = [{"kind": "clamp", "rod": "rope", "at": "start",
+                           "motion": {"kind": "spin", "axis": [0, 0, 2], "omega0": 1.0, "alpha": 6.5}}]
+    (clamp,) = scene_from_dict(doc).model.constraints
+    assert isinstance(clamp.motion, Spin)
+    assert clamp.motion.axis.tolist() == [0, 0, 1] and (clamp.motion.omega0, clamp.motion.alpha) == (1.0, 6.5)
+    assert clamp.motion.angle(2.0) == pytest.approx(1.0 * 2 + 6.5 * 4 / 2)
+    doc["constraints"][0]["motion"] = {"kind": "spin", "axis": [1, 0, 0], "alpha": 2}
+    assert scene_from_dict(doc).model.constraints[0].motion.omega0 == 0.0
+    doc["constraints"][0]["motion"] = {"kind": "spin", "axis": [1, 0, 0], "times": [0, 1, 2], "omega": [0, 1, 1]}
+    spin = scene_from_dict(doc).model.constraints[0].motion
+    assert spin.times.tolist() == [0, 1, 2] and spin.omega.tolist() == [0, 1, 1]
+    doc["constraints"][0]["motion"] = {
+        "kind": "keyframes", "times": [0, 0.5, 1], "positions": [[0, 0, 0], [0, 0, 0.1], [0, 0, 0.2]],
+        "rotations": [[1, 0, 0, 0], [2, 0, 0, 0], [0, 0, 0, 3]], "interpolation": "linear"}
+    doc["constraints"].append({"kind": "pin", "rod": "rope", "at": "end", "motion": {
+        "kind": "keyframes", "times": [0, 1], "positions": [[1, 0, 0], [1, 0, 0.5]]}})
+    clamp, pin = scene_from_dict(doc).model.constraints
+    assert isinstance(clamp.motion, Keyframes) and clamp.motion.interpolation == "linear"
+    np.testing.assert_allclose(clamp.motion.rotations, [[1, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1]])  # normalized
+    np.testing.assert_allclose(clamp.motion.position(0.75, None), [0, 0, 0.15])
+    assert isinstance(pin, Pin) and pin.motion.rotations is None and pin.motion.interpolation == "smooth"
+    np.testing.assert_allclose(pin.motion.position(1.0, None), [1, 0, 0.5])
+
+
 # ----------------------------------------------------------------------------- bad scenes
 
 BAD = [
@@ -274,11 +344,142 @@ BAD = [
      r"unknown key 'at'"),
     (lambda d: d["loads"].append({"kind": "point_moment", "rod": "rope", "at": 1, "moment": [0, 0, 1],
                                   "follower": "yes"}), "loads[1].follower", r"expected a boolean"),
-    (lambda d: d.update(analysis={"kind": "dynamic"}), "analysis.kind", r"unknown kind 'dynamic'; valid: 'static'"),
+    (lambda d: d.update(analysis={"kind": "dynamc"}), "analysis.kind",
+     r"unknown kind 'dynamc' \(did you mean 'dynamic'\?\); valid: 'static', 'dynamic'$"),
     (lambda d: d.update(analysis={"load_steps": 0}), "analysis.load_steps", r"must be an integer"),
     (lambda d: d.update(analysis={"tolerance": -1e-9}), "analysis.tolerance", r"must be a positive number"),
     (lambda d: d.update(analysis={"tolerence": 1e-9}), "analysis",
      r"unknown key 'tolerence' \(did you mean 'tolerance'\?\)"),
+    *[(lambda d, e=e: (d.update(analysis={"kind": "dynamic", "duration": 1.0}), e(d)), k, r) for e, k, r in [
+        # [analysis] kind = "dynamic"
+        (lambda d: d["analysis"].pop("duration"), "analysis", r"missing required key 'duration'"),
+        (lambda d: d["analysis"].update(duration=0), "analysis.duration", r"must be a positive number, got 0"),
+        (lambda d: d["analysis"].update(dt=-1e-3), "analysis.dt", r"must be a positive number"),
+        (lambda d: d["analysis"].update(fps=math.inf), "analysis.fps", r"must be a finite number, got inf"),
+        (lambda d: d["analysis"].update(fps=0.5), "analysis.duration",
+         r"gives no output frame: duration \* fps = 0.5 is less than 1"),
+        (lambda d: d["analysis"].update(duration=1e300, fps=1e300), "analysis.duration", r"too many output frames"),
+        (lambda d: d["analysis"].update(integrator="newmarc"), "analysis.integrator",
+         r"unknown integrator 'newmarc' \(did you mean 'newmark'\?\); valid: 'newmark', 'generalized_alpha'$"),
+        (lambda d: d["analysis"].update(integrator=1), "analysis.integrator", r"expected a string"),
+        (lambda d: d["analysis"].update(integrator="generalized_alpha", rho_inf=1.5), "analysis.rho_inf",
+         r"must be a number in \[0, 1\], got 1.5"),
+        (lambda d: d["analysis"].update(integrator="generalized_alpha", rho_inf=-0.1), "analysis.rho_inf",
+         r"must be a number in \[0, 1\]"),
+        (lambda d: d["analysis"].update(rho_inf=0.5), "analysis.rho_inf",
+         r"applies only to integrator = \"generalized_alpha\" \(here integrator = \"newmark\"\)"),
+        (lambda d: d["analysis"].update(adaptive="yes"), "analysis.adaptive", r"expected a boolean"),
+        (lambda d: d["analysis"].update(start="moving"), "analysis.start",
+         r"unknown start 'moving'; valid: 'rest', 'static', 'velocity'$"),
+        (lambda d: d["analysis"].update(start="velocity"), "analysis",
+         r"start = \"velocity\" needs 'initial_velocity'"),
+        (lambda d: d["analysis"].update(start="velocity", initial_velocity=[1, 0]), "analysis.initial_velocity",
+         r"expected an array of 3 numbers"),
+        (lambda d: d["analysis"].update(initial_velocity=[1, 0, 0]), "analysis.initial_velocity",
+         r"applies only to start = \"velocity\" \(here start = \"rest\"\)"),
+        (lambda d: d["analysis"].update(load_steps=5), "analysis.load_steps", r"applies only to start = \"static\""),
+        (lambda d: d["analysis"].update(start="static", load_steps=0), "analysis.load_steps", r"must be an integer"),
+        (lambda d: d["analysis"].update(dt_min=0.01, dt=0.001), "analysis.dt_min", r"must not exceed dt \(0.001\)"),
+        (lambda d: d["analysis"].update(dt_min=1e-4, dt_max=1e-5), "analysis.dt_min", r"must not exceed dt_max"),
+        (lambda d: d["analysis"].update(target_iterations=0), "analysis.target_iterations", r"must be an integer"),
+        (lambda d: d["analysis"].update(max_iterations=0), "analysis.max_iterations", r"must be an integer"),
+        (lambda d: d["analysis"].update(tolerence=1e-9), "analysis",
+         r"unknown key 'tolerence' \(did you mean 'tolerance'\?\)"),
+        (lambda d: d["analysis"].update(duration=[1]), "analysis.duration", r"expected a number"),
+        # [damping]
+        (lambda d: d.update(damping={}), "damping", r"give 'alpha' and/or 'beta', or 'ratios' and 'frequencies'$"),
+        (lambda d: d.update(damping={"alpha": -1}), "damping.alpha", r"must be a non-negative number, got -1"),
+        (lambda d: d.update(damping={"alpha": 1, "ratios": [0.1, 0.1], "frequencies": [1, 2]}), "damping",
+         r"give 'alpha' and 'beta' or 'ratios' and 'frequencies', not both"),
+        (lambda d: d.update(damping={"ratios": [0.1, 0.1]}), "damping", r"'ratios' needs 'frequencies'"),
+        (lambda d: d.update(damping={"frequencies": [1, 2]}), "damping", r"'frequencies' needs 'ratios'"),
+        (lambda d: d.update(damping={"ratios": [0.1], "frequencies": [1, 2]}), "damping.ratios",
+         r"expected an array of 2 numbers, got an array of 1 item$"),
+        (lambda d: d.update(damping={"ratios": [0.1, -0.1], "frequencies": [1, 2]}), "damping.ratios[1]",
+         r"must be a non-negative number"),
+        (lambda d: d.update(damping={"ratios": [0.1, 0.1], "frequencies": [0, 2]}), "damping.frequencies[0]",
+         r"must be a positive number"),
+        (lambda d: d.update(damping={"ratios": [0.1, 0.1], "frequencies": [2, 2]}), "damping.frequencies",
+         r"the two frequencies must differ"),
+        (lambda d: d.update(damping={"ratios": [0.5, 0.0], "frequencies": [1, 10]}), "damping",
+         r"negative Rayleigh coefficient"),
+        (lambda d: d.update(damping={"alfa": 1}), "damping", r"unknown key 'alfa' \(did you mean 'alpha'\?\)"),
+        # motion
+        (lambda d: d["constraints"][0].update(motion={"kind": "spun", "axis": [0, 0, 1]}), "constraints[0].motion.kind",
+         r"unknown kind 'spun' \(did you mean 'spin'\?\); valid: 'spin', 'keyframes'"),
+        (lambda d: d["constraints"][0].update(motion={"axis": [0, 0, 1]}), "constraints[0].motion",
+         r"missing required key 'kind'"),
+        (lambda d: d["constraints"][0].update(motion="spin"), "constraints[0].motion", r"expected a table"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "omega0": 1}), "constraints[0].motion",
+         r"missing required key 'axis'"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 0], "omega0": 1}),
+         "constraints[0].motion.axis", r"must be a non-zero vector"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1]}), "constraints[0].motion",
+         r"give 'omega0' and/or 'alpha', or 'times' and 'omega'$"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "alpha": 1, "times": [0, 1],
+                                                      "omega": [0, 1]}), "constraints[0].motion",
+         r"give 'omega0' and 'alpha' or 'times' and 'omega', not both"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "times": [0, 1]}),
+         "constraints[0].motion", r"'times' needs 'omega'"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "times": [0, 1, 2],
+                                                      "omega": [0, 1]}),
+         "constraints[0].motion.omega", r"expected 3 speeds \(one per item of times\), got 2"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "times": [0, 1, 1],
+                                                      "omega": [0, 1, 2]}),
+         "constraints[0].motion.times[2]", r"must be increasing: 1 does not follow 1"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "times": [0],
+                                                      "omega": [0]}),
+         "constraints[0].motion.times", r"expected an array of at least 2 numbers, got an array of 1 item"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "spin", "axis": [0, 0, 1], "omega0": "fast"}),
+         "constraints[0].motion.omega0", r"expected a number, got string"),
+        (lambda d: d["constraints"][0].update(kind="pin", motion={"kind": "spin", "axis": [0, 0, 1], "omega0": 1}),
+         "constraints[0].motion.kind", r"a spin turns the held frame .* use a clamp"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1]}), "constraints[0].motion",
+         r"give at least one of positions, rotations"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1, 2],
+                                                      "positions": [[0, 0, 0], [0, 0, 1]]}),
+         "constraints[0].motion.positions", r"expected 3 positions \(one per item of times\), got 2"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1],
+                                                      "positions": [[0, 0, 0], [0, 0]]}),
+         "constraints[0].motion.positions[1]", r"expected an array of 3 numbers"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1],
+                                                      "rotations": [[1, 0, 0, 0]]}),
+         "constraints[0].motion.rotations", r"expected 2 rotations \(one per item of times\), got 1"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1],
+                                                      "rotations": [[1, 0, 0, 0], [1, 0, 0]]}),
+         "constraints[0].motion.rotations[1]", r"expected a quaternion \[w, x, y, z\] \(4 numbers\)"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1],
+                                                      "rotations": [[1, 0, 0, 0], [0, 0, 0, 0]]}),
+         "constraints[0].motion.rotations[1]", r"must be a non-zero quaternion"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [1, 0],
+                                                      "positions": [[0, 0, 0], [0, 0, 1]]}),
+         "constraints[0].motion.times[1]", r"must be increasing: 0 does not follow 1"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1], "interpolation": "cubic",
+                                                      "positions": [[0, 0, 0], [0, 0, 1]]}),
+         "constraints[0].motion.interpolation", r"unknown interpolation 'cubic'; valid: 'smooth', 'linear'$"),
+        (lambda d: d["constraints"][0].update(motion={"kind": "keyframes", "times": [0, 1], "omega0": 1,
+                                                      "positions": [[0, 0, 0], [0, 0, 1]]}),
+         "constraints[0].motion", r"unknown key 'omega0'"),
+        (lambda d: d["constraints"][0].update(kind="pin", motion={"kind": "keyframes", "times": [0, 1],
+                                                                  "rotations": [[1, 0, 0, 0], [0, 0, 0, 1]]}),
+         "constraints[0].motion.rotations", r"a pin holds only the point"),
+        (lambda d: d["constraints"][0].update(position=[0, 0, 0], motion={"kind": "keyframes", "times": [0, 1],
+                                                                          "positions": [[0, 0, 0], [0, 0, 1]]}),
+         "constraints[0].position", r"give position or motion positions, not both"),
+        (lambda d: d["constraints"].append({"kind": "fix", "rod": "rope", "at": 0.5, "values": {"w": 0},
+                                            "motion": {"kind": "spin", "axis": [0, 0, 1], "omega0": 1}}),
+         "constraints[1].motion", r"only a pin or a clamp can move"),
+        (lambda d: d["constraints"].append({"kind": "joint", "rod": "rope", "at": 0.5, "other": "rope",
+                                            "other_at": 0.7, "motion": {}}),
+         "constraints[1].motion", r"only a pin or a clamp can move"),
+        # supports that meet only once they move
+        (lambda d: d["constraints"].append({"kind": "pin", "rod": "rope", "at": "start", "motion": {
+            "kind": "keyframes", "times": [0, 1], "positions": [[0, 0, 0], [0, 0, 1]]}}),
+         "constraints", r"conflicting constraints: constraints\[0\] \(clamp on 'rope'\), constraints\[1\]"),
+    ]],
+    (lambda d: d.update(analysis={"duration": 1.0}), "analysis.duration",
+     r"is a key of a dynamic analysis: add kind = \"dynamic\""),
+    (lambda d: d.update(analysis={"kind": "static", "start": "rest"}), "analysis.start", r"add kind = \"dynamic\""),
     (lambda d: d.update(output={"probes": [{"rod": "rope", "at": 9}]}), "output.probes[0].at", r"lies outside rod"),
     (lambda d: d.update(output={"probes": [{"rod": "x", "at": 0}]}), "output.probes[0].rod", r"unknown rod 'x'"),
     (lambda d: d.update(output={"dir": 3}), "output.dir", r"expected a string, got integer 3"),
@@ -369,3 +570,11 @@ def test_docs_complete_example_loads():
     example = text.split("## A complete example", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
     scene = scene_from_dict(tomllib.loads(example), source="docs example")
     assert scene.name == "hanging_weight" and len(scene.output.probes) == 2
+
+
+def test_docs_dynamics_example_loads():
+    text = DOCS.read_text(encoding="utf-8")
+    example = text.split("## Dynamics", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    scene = scene_from_dict(tomllib.loads(example), source="docs example")
+    assert scene.name == "spinning_blade" and scene.analysis.kind == "dynamic"
+    assert isinstance(scene.model.constraints[0].motion, Spin) and scene.model.damping.active

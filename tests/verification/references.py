@@ -131,3 +131,84 @@ def kirchhoff_rod_tip_force(frame0, curvature, length: float, stiffness, tip_for
     end = shoot(m0, p)
     return {"tip": end.y[0:3, -1], "frame": end.y[3:12, -1].reshape(3, 3), "m0": m0,
             "residual": np.linalg.norm(end.y[12:15, -1])}
+
+
+# ----------------------------------------------------------------------------- dynamics
+
+
+def cantilever_roots(count: int) -> np.ndarray:
+    """The first `count` roots beta_n L of the clamped-free Euler-Bernoulli frequency equation
+    cos(x) cosh(x) + 1 = 0 (1.8751, 4.6941, 7.8548, ...), by brentq on [(n - 1/2) pi -/+ 1];
+    the bending frequencies are omega_n = (beta_n L)^2 sqrt(EI / (m L^4)) [rad/s]."""
+
+    def f(x):
+        return math.cos(x) * math.cosh(x) + 1.0
+
+    return np.array([brentq(f, (n - 0.5) * math.pi - 1.0, (n - 0.5) * math.pi + 1.0, xtol=1e-15, rtol=1e-15)
+                     for n in range(1, count + 1)])
+
+
+def trapezoidal_true_frequency(apparent: np.ndarray, dt: float) -> np.ndarray:
+    """Undamped Newmark average acceleration (beta = 1/4, gamma = 1/2) applied to x'' + w^2 x = 0
+    has amplification roots exp(+/- i W dt) with tan(W dt / 2) = w dt / 2 (no amplitude error,
+    period elongation only). Given the apparent frequencies W [rad/s] of a discrete history,
+    returns the frequencies w of the system it integrated."""
+    return 2.0 / dt * np.tan(0.5 * np.asarray(apparent, dtype=float) * dt)
+
+
+def generalized_alpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
+    """(alpha_m, alpha_f, beta, gamma) of Chung & Hulbert (1993) for a spectral radius rho_inf at
+    infinite frequency (second-order accurate, maximal high-frequency dissipation), in the
+    convention M a_{n+1-alpha_m} + K d_{n+1-alpha_f} = 0 with x_{n+1-alpha} = (1 - alpha)
+    x_{n+1} + alpha x_n."""
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    return am, af, 0.25 * (1.0 - am + af) ** 2, 0.5 - am + af
+
+
+def alpha_method_amplification(omega_dt: float, alpha_m: float, alpha_f: float, beta: float, gamma: float,
+                               zeta: float = 0.0) -> np.ndarray:
+    """The 3x3 amplification matrix A of the generalized-alpha family for the single-degree-of-
+    freedom oscillator x'' + 2 zeta w x' + w^2 x = 0 (Chung & Hulbert 1993, section 3), acting
+    on (x, dt v, dt^2 a): (x, dt v, dt^2 a)_{n+1} = A (x, dt v, dt^2 a)_n. Built here from the
+    three defining equations (balance at the alpha points and the Newmark updates of x and v)
+    for the scaled step W = w dt; Newmark average acceleration is alpha_m = alpha_f = 0."""
+    w2, c = omega_dt**2, 2.0 * zeta * omega_dt
+    # unknowns (x1, y1 = dt v1, z1 = dt^2 a1) given (x0, y0, z0):
+    #   (1 - am) z1 + am z0 + c ((1 - af) y1 + af y0) + w2 ((1 - af) x1 + af x0) = 0
+    #   x1 = x0 + y0 + (1/2 - beta) z0 + beta z1
+    #   y1 = y0 + (1 - gamma) z0 + gamma z1
+    lhs = np.array([[w2 * (1.0 - alpha_f), c * (1.0 - alpha_f), 1.0 - alpha_m],
+                    [1.0, 0.0, -beta],
+                    [0.0, 1.0, -gamma]])
+    rhs = np.array([[-w2 * alpha_f, -c * alpha_f, -alpha_m],
+                    [1.0, 1.0, 0.5 - beta],
+                    [0.0, 1.0, 1.0 - gamma]])
+    return np.linalg.solve(lhs, rhs)
+
+
+def principal_roots(amplification: np.ndarray) -> tuple[float, float]:
+    """(spectral radius of the principal pair, its phase per step [rad]) of an amplification
+    matrix whose principal roots are the complex pair (the oscillatory regime)."""
+    lam = np.linalg.eigvals(amplification)
+    pair = lam[np.argmax(np.abs(lam.imag))]
+    return float(abs(pair)), float(abs(np.angle(pair)))
+
+
+def rayleigh_coefficients(ratios, omegas) -> tuple[float, float]:
+    """alpha [1/s], beta [s] of C = alpha M + beta K with damping ratios zeta_i = alpha / (2 w_i)
+    + beta w_i / 2 at the two circular frequencies w_i (the 2x2 system solved by hand):
+    beta = 2 (z2 w2 - z1 w1) / (w2^2 - w1^2), alpha = 2 w1 w2 (z1 w2 - z2 w1) /
+    (w2^2 - w1^2)."""
+    (z1, z2), (w1, w2) = ratios, omegas
+    d = w2 * w2 - w1 * w1
+    return 2.0 * w1 * w2 * (z1 * w2 - z2 * w1) / d, 2.0 * (z2 * w2 - z1 * w1) / d
+
+
+def cantilever_triangular_load(q0: float, length: float, ei: float) -> dict:
+    """Euler-Bernoulli cantilever under a load per length rising linearly from 0 at the clamp to
+    q0 at the free end: the bending moment is M(s) = q0 (L^3 / 3 - s L^2 / 2 + s^3 / 6) / L, and
+    integrating M / EI once and twice from the clamp gives the tip slope q0 L^3 / (8 EI) and the
+    tip deflection 11 q0 L^4 / (120 EI); the clamp curvature is M(0) / EI = q0 L^2 / (3 EI)."""
+    return {"deflection": 11.0 * q0 * length**4 / (120.0 * ei), "slope": q0 * length**3 / (8.0 * ei),
+            "curvature": q0 * length**2 / (3.0 * ei)}
