@@ -1,11 +1,15 @@
-"""Eigenvalues of the reduced tangent stiffness: stability along a static path, buckling loads."""
+"""Eigenvalues of the reduced tangent: stability along a static path, buckling loads, and the
+small-vibration frequencies of a state."""
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sl
 import scipy.sparse.linalg as spla
 
 from ..constraints import reduce
+from ..fem.blocks import BlockMatrix
+from ..fem.mass import element_mass
 from .static import StaticProblem
 
 
@@ -28,3 +32,25 @@ def tangent_eigenvalues(model, q: np.ndarray, load_factor: float = 1.0, count: i
         return np.linalg.eigvalsh(sym.toarray())[:count]
     values = spla.eigsh(sym, k=count, sigma=0.0, which="LM", return_eigenvectors=False)
     return np.sort(values)
+
+
+def natural_frequencies(model, q: np.ndarray, count: int = 6, time: float = 0.0,
+                        load_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Small-vibration frequencies [Hz] and mode shapes (ndof, count) about the state q.
+
+    Solves (Z^T K_T Z) phi = omega^2 (Z^T M Z) phi with K_T the tangent at q (it carries the
+    geometric stiffness of the internal forces there, such as a rotor's centrifugal tension)
+    and M the consistent mass, on the constraints' null space at `time`. Modes are mass
+    normalized; frequencies ascending.
+    """
+    problem = StaticProblem(model)
+    _, k = problem.residual_and_tangent(q, load_factor)
+    mesh = model.mesh
+    mass = BlockMatrix(element_mass(mesh), mesh.element_dofs, mesh.dof_count).tocsr()
+    z = reduce(model, load_factor, time, near=q).basis
+    kr = (z.T @ k.tocsr() @ z).toarray()
+    mr = (z.T @ mass @ z).toarray()
+    count = min(count, kr.shape[0])
+    values, vectors = sl.eigh(0.5 * (kr + kr.T), mr, subset_by_index=[0, count - 1])
+    freq = np.sqrt(np.maximum(values, 0.0)) / (2.0 * np.pi)
+    return freq, z @ vectors
