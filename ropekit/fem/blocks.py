@@ -126,11 +126,13 @@ class BlockMatrix:
         return out + self.extra.tocsr() if self.extra is not None else out
 
 
+MAX_BANDWIDTH = 96
+"""Above this half-bandwidth of a reduced matrix the solvers use a general sparse LU."""
+
+
 class ReducedOperator:
     """Z and Z^T as fast products, and Z^T A Z of a BlockMatrix in banded storage, for one
     constraint basis Z (CSR). `banded` is False when Z^T A Z is not narrow (rings, joints)."""
-
-    MAX_BANDWIDTH = 96
 
     def __init__(self, basis: sp.csr_matrix, element_dofs: np.ndarray) -> None:
         z = sp.csr_matrix(basis)
@@ -138,7 +140,7 @@ class ReducedOperator:
         self.indptr, self.indices, self.data = z.indptr, z.indices, z.data
         self.n, self.m = z.shape
         self.lower, self.upper = _band_of(element_dofs, self.indptr, self.indices)
-        self.banded = max(self.lower, self.upper) <= self.MAX_BANDWIDTH
+        self.banded = max(self.lower, self.upper) <= MAX_BANDWIDTH
 
     def transpose_apply(self, r: np.ndarray) -> np.ndarray:
         out = np.empty(self.m)

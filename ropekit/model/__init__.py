@@ -9,6 +9,6 @@ from .section import Section, circle, ellipse, rectangle, tube
 
 __all__ = [
     "Arc", "Centerline", "Circle", "Curve", "Helix", "Line", "Material", "DOF_NAMES", "Clamp",
-    "Damping", "DistributedForce", "Keyframes", "Spin", "Fix", "Joint", "Model", "Pin", "PointForce", "PointMoment", "Rod", "Section",
-    "circle", "ellipse", "rectangle", "tube",
+    "Damping", "DistributedForce", "Keyframes", "Spin", "Fix", "Joint", "Model", "Pin",
+    "PointForce", "PointMoment", "Rod", "Section", "circle", "ellipse", "rectangle", "tube",
 ]

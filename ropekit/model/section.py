@@ -29,7 +29,9 @@ class Section:
     @property
     def radius(self) -> float:
         """Radius of the circle that bounds the section [m] (for contact and drawing)."""
-        return 0.5 * math.hypot(self.width, self.height) if self.shape == "rectangle" else 0.5 * max(self.width, self.height)
+        if self.shape == "rectangle":
+            return 0.5 * math.hypot(self.width, self.height)
+        return 0.5 * max(self.width, self.height)
 
 
 def _positive(**values: float) -> None:

@@ -9,16 +9,12 @@ otherwise the general sparse LU takes over.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sl
-from scipy.linalg import lapack
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
 
-from ..fem.blocks import BlockMatrix, ReducedOperator
-
-MAX_BANDWIDTH = 96
-"""Above this half-bandwidth (after reordering) the sparse LU is used."""
+from ..fem.blocks import MAX_BANDWIDTH, BlockMatrix, ReducedOperator
 
 
 def _bandwidths(coo: sp.coo_matrix) -> tuple[int, int]:
