@@ -66,6 +66,7 @@ class _Item(NamedTuple):
     node_dofs: np.ndarray | None  # for Fix
     other: object  # Points on the other rod, for Joint
     dofs: np.ndarray  # every DOF any of its rows may involve
+    held: np.ndarray | None  # a clamp's held frame at full load before any motion (rows, global)
 
 
 class ConstraintSystem:
@@ -92,7 +93,8 @@ class ConstraintSystem:
             else:
                 rows = pts.H[0] if isinstance(con, Pin) else np.vstack([pts.H[0], pts.G[0, [0, 1, 2, 6]]])
                 dofs = pts.dofs[0][np.any(rows != 0, axis=0)]
-            items.append(_Item(con, tag, pts, node_dofs, other, np.unique(dofs)))
+            held = _clamp_frame(con, pts.frames[0]) if isinstance(con, Clamp) else None
+            items.append(_Item(con, tag, pts, node_dofs, other, np.unique(dofs), held))
         self.items = items
         self.moving = any(getattr(it.constraint, "motion", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
@@ -139,12 +141,13 @@ class ConstraintSystem:
                 d = t0 @ (lam * (target - r0))
                 rows += [Row(dofs, pts.H[0, c], d[c], tag) for c in range(3)]
             if isinstance(con, Clamp):
-                held = _clamp_frame(con, t0)
+                held = it.held
                 if con.motion is not None:
-                    held = con.motion.rotation(time).apply(held)
-                rot = Rotation.from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
-                frame = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
-                local = frame @ t0.T  # held frame in reference components, rows
+                    held = held @ con.motion.matrix(time).T  # rows turned by the motion
+                if lam != 1.0:
+                    rot = Rotation.from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
+                    held = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
+                local = held @ t0.T  # held frame in reference components, rows
                 g_a = pts.G[0, 0:3]
                 # tangent direction: a . n = 0 for the two section axes of the held frame
                 rows += [Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag) for n in (local[1], local[2])]

@@ -18,11 +18,9 @@ from ._kernels import strain_jet
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _point_energy_jet(z, k, p, stiff, grad, hess):
-    """psi and, when `grad` is not empty, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point."""
-    eps = np.empty(4)
-    jac = np.empty((4, 8))
-    h4 = np.zeros((4, 8, 8))
+def _point_energy_jet(z, k, p, stiff, grad, hess, eps, jac, h4):
+    """psi, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point; eps (4,), jac (4, 8) and h4
+    (4, 8, 8) are scratch for the strain jet (only its upper triangles are read)."""
     strain_jet(z, k, p, eps, jac, h4)
     r0 = eps[0]
     r1, r2, r3 = eps[1] - k[0], eps[2] - k[1], eps[3] - k[2]
@@ -43,19 +41,23 @@ def _point_energy_jet(z, k, p, stiff, grad, hess):
     return psi
 
 
+@njit(cache=True, nogil=True)
+def _scratch():
+    """Work arrays of one element evaluation, allocated once per thread of work."""
+    return (np.empty(14), np.empty(8), np.empty(8), np.empty((8, 8)), np.empty((8, 14)),
+            np.empty(14), np.empty((14, 14)), np.empty(4), np.empty((4, 8)), np.empty((4, 8, 8)))
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
+    qe, z, grad, hess, hg, f, kk, eps, jac, h4 = scratch
     n_q = weights.shape[1]
-    qe = np.empty(14)
     for j in range(14):
         qe[j] = q[element_dofs[e, j]]
-    z = np.empty(8)
-    grad = np.empty(8)
-    hess = np.empty((8, 8))
-    hg = np.empty((8, 14))
-    f = np.zeros(14)
-    kk = np.zeros((14, 14))
+    f[:] = 0.0
+    if with_tangent:
+        kk[:, :] = 0.0
     en = 0.0
     for iq in range(n_q):
         g = G[e, iq]
@@ -66,7 +68,7 @@ def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_
             z[i] = acc
         z[0] += 1.0
         w = weights[e, iq]
-        en += w * _point_energy_jet(z, kq[e, iq], poles[e], stiffness[e], grad, hess)
+        en += w * _point_energy_jet(z, kq[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4)
         for j in range(14):
             acc = 0.0
             for i in range(8):
@@ -100,15 +102,17 @@ def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_
 def _elements_parallel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     for e in prange(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
+        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent,
+                             _scratch())
     return energy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _elements_serial(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
+    scratch = _scratch()
     for e in range(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
+        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
     return energy
 
 

@@ -67,6 +67,13 @@ class Spin:
     def rotation(self, t: float) -> Rotation:
         return Rotation.from_rotvec(self.axis * self.angle(t))
 
+    def matrix(self, t: float) -> np.ndarray:
+        """The rotation at t as a 3x3 matrix (Rodrigues' formula; cheaper than `rotation`)."""
+        c, s = np.cos(self.angle(t)), np.sin(self.angle(t))
+        k = self.axis
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        return c * np.eye(3) + s * kx + (1.0 - c) * np.outer(k, k)
+
     def position(self, t: float, rest: np.ndarray) -> np.ndarray:
         return rest
 
@@ -116,6 +123,10 @@ class Keyframes:
         if self.rotations is None:
             return Rotation.identity()
         return self._rotation_interp([self._clamp_time(t)])[0]
+
+    def matrix(self, t: float) -> np.ndarray:
+        """The rotation at t as a 3x3 matrix."""
+        return self.rotation(t).as_matrix()
 
     def position(self, t: float, rest: np.ndarray) -> np.ndarray:
         if self.positions is None:
