@@ -1,9 +1,10 @@
 """Statics benchmark: seconds per Newton iteration (assembly + constraint reduction + solve).
 
 Prints one JSON object per mesh size, and one for the paper's blade solve. Each size is
-measured side by side with a baseline in the same run: the tangent assembled the way the paper
-did it (central finite differences of the element forces, Section 3, Eq. 23), which the exact
-closed-form tangent replaces.
+measured side by side with two baselines in the same run: the same iteration through
+scipy.sparse (CSR assembly, Z^T K Z by sparse products, SuperLU), which the block-to-banded
+reduction replaces, and the tangent assembled the way the paper did it (central finite
+differences of the element forces, Section 3, Eq. 23), which the exact tangent replaces.
 
     python scripts/bench/statics.py [--sizes 20 200 2000 20000] [--repeat N]
 """
@@ -21,6 +22,7 @@ import scipy.sparse.linalg as spla
 import ropekit as rk
 from ropekit.constraints import reduce
 from ropekit.fem.element import element_forces
+from ropekit.solvers.linear import ReducedSystem
 from ropekit.solvers.static import StaticProblem
 
 
@@ -53,9 +55,11 @@ def fd_element_tangents(mesh, q: np.ndarray, h: float = 1e-7) -> np.ndarray:
         plus, minus = ql.copy(), ql.copy()
         plus[local[:, j]] += h
         minus[local[:, j]] -= h
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, plus, fe, ke, False)
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, plus,
+                       fe, ke, False)
         fp = fe.copy()
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, minus, fe, ke, False)
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, minus,
+                       fe, ke, False)
         out[:, :, j] = (fp - fe) / (2 * h)
     return out
 
@@ -68,12 +72,19 @@ def iteration_cost(elements: int, repeat: int) -> dict:
     rng = np.random.default_rng(0)
     q = red.particular + z @ (1e-3 * rng.standard_normal(z.shape[1]))
 
-    def exact_iteration():
+    system = ReducedSystem(z, model.mesh.element_dofs)
+
+    def iteration():  # what the solver does: blocks -> banded Z^T K Z -> LAPACK gbsv
         r, k = problem.residual_and_tangent(q, 1.0)
+        return system.solve(k, -system.project(r))
+
+    def sparse_iteration():
+        r, k = problem.assembler.force_and_tangent(q)
         return spla.spsolve((zt @ k @ z).tocsc(), -(zt @ r))
 
     t_assemble = best_of(lambda: problem.residual_and_tangent(q, 1.0), repeat)
-    t_iter = best_of(exact_iteration, repeat)
+    t_iter = best_of(iteration, repeat)
+    t_sparse = best_of(sparse_iteration, repeat)
     t_fd = best_of(lambda: fd_element_tangents(model.mesh, q), max(1, repeat // 3))
     return {
         "bench": "statics_newton_iteration",
@@ -81,7 +92,9 @@ def iteration_cost(elements: int, repeat: int) -> dict:
         "unknowns": int(z.shape[1]),
         "seconds_per_iteration": t_iter,
         "seconds_assembly": t_assemble,
+        "baseline_scipy_sparse_seconds": t_sparse,
         "baseline_fd_tangent_seconds": t_fd + (t_iter - t_assemble),
+        "speedup_vs_scipy_sparse": t_sparse / t_iter,
         "speedup_vs_fd_tangent": (t_fd + t_iter - t_assemble) / t_iter,
     }
 
