@@ -182,7 +182,9 @@ class DynamicSolver:
         scale = max(np.linalg.norm(self.problem.dead), np.linalg.norm(self.mass @ a0),
                     np.linalg.norm(self.mass @ v0) / dt,
                     0.0 if state.reaction is None else np.linalg.norm(state.reaction), 1e-300)
-        guess = q0 + dt * v0 + 0.5 * dt * dt * a0
+        # the acceleration term would carry Newmark's undamped high-frequency noise into the
+        # guess (measured on the rotor: 10x more failed steps, 5 instead of 3 iterations)
+        guess = q0 + dt * v0
         q1, info = solve_reduced(
             lambda x: balance(x, True), lambda x: balance(x, False)[0], reduction, guess,
             self.settings, lambda x: scale, where=f"t = {t1:.6g} s (dt = {dt:.3g} s)",
