@@ -10,6 +10,7 @@ motion scales with the load factor lam, so lam = 0 is the reference state.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -17,7 +18,6 @@ import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
 from .errors import ConstraintError
-from .fem.element import roll_angle
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
 
@@ -55,6 +55,21 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
     if clamp.roll:
         frame = Rotation.from_rotvec(frame[0] * clamp.roll).apply(frame)
     return frame
+
+
+def _roll(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> float:
+    """roll_angle of one tangent a and section axis i2 with plain floats (this runs for every
+    clamp at every time step, where numpy's per-call overhead on 3-vectors dominates)."""
+    ax, ay, az = (float(x) for x in a)
+    px, py, pz = (float(x) for x in pole)
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    tx, ty, tz = ax / n, ay / n, az / n
+    cx, cy, cz = py * tz - pz * ty, pz * tx - px * tz, px * ty - py * tx  # p x i1
+    m = math.sqrt(cx * cx + cy * cy + cz * cz)
+    cx, cy, cz = cx / m, cy / m, cz / m
+    dx, dy, dz = ty * cz - tz * cy, tz * cx - tx * cz, tx * cy - ty * cx  # i1 x c2
+    bx, by, bz = (float(x) for x in i2)
+    return math.atan2(bx * dx + by * dy + bz * dz, bx * cx + by * cy + bz * cz)
 
 
 class _Item(NamedTuple):
@@ -151,7 +166,7 @@ class ConstraintSystem:
                 g_a = pts.G[0, 0:3]
                 # tangent direction: a . n = 0 for the two section axes of the held frame
                 rows += [Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag) for n in (local[1], local[2])]
-                phi = roll_angle(local[0:1], local[1:2], pole_of[pts.element[0]][None])[0]
+                phi = _roll(local[0], local[1], pole_of[pts.element[0]])
                 if near is not None:
                     current = float(pts.G[0, 6] @ near[dofs])
                     phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))

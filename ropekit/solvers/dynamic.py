@@ -90,6 +90,7 @@ class State:
     a: np.ndarray
     t: float
     reaction: np.ndarray | None = None
+    energy: dict | None = None  # energies() of this state, once computed
 
 
 def coefficients(settings: DynamicSettings) -> tuple[float, float, float, float]:
@@ -130,7 +131,12 @@ class DynamicSolver:
         return float(-np.sum(mesh.quadrature_weights.ravel() * m * (qp.positions @ self.model.gravity)))
 
     def energies(self, state: State) -> dict[str, float]:
-        """Kinetic, strain and gravitational energy [J] of a state."""
+        """Kinetic, strain and gravitational energy [J] of a state (computed once per state)."""
+        if state.energy is None:
+            state.energy = self._energies(state)
+        return state.energy
+
+    def _energies(self, state: State) -> dict[str, float]:
         return {
             "kinetic": float(0.5 * state.v @ (self.mass @ state.v)),
             "strain": self.assembler.energy(state.q),
