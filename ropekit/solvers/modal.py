@@ -51,6 +51,8 @@ def natural_frequencies(model, q: np.ndarray, count: int = 6, time: float = 0.0,
     kr = (z.T @ k.tocsr() @ z).toarray()
     mr = (z.T @ mass @ z).toarray()
     count = min(count, kr.shape[0])
-    values, vectors = sl.eigh(0.5 * (kr + kr.T), mr, subset_by_index=[0, count - 1])
-    freq = np.sqrt(np.maximum(values, 0.0)) / (2.0 * np.pi)
-    return freq, z @ vectors
+    # the full solve: a subset of the spectrum goes through a LAPACK driver that loses digits on
+    # this badly conditioned pencil (EA / EI), and the answer then depends on `count`
+    values, vectors = sl.eigh(0.5 * (kr + kr.T), mr)
+    freq = np.sqrt(np.maximum(values[:count], 0.0)) / (2.0 * np.pi)
+    return freq, z @ vectors[:, :count]
