@@ -272,11 +272,6 @@ class ConstraintSystem:
         return Reduction(basis, particular)
 
 
-def constraint_rows(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[Row]:
-    """All constraint rows of the model at load factor lam and time [s], flattened."""
-    return [r for rows in model.constraint_system.rows(lam, time, near) for r in rows]
-
-
 def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
     """Null-space basis and particular solution of the model's constraints (see ConstraintSystem)."""
     return model.constraint_system.reduce(lam, time, near)

@@ -41,12 +41,6 @@ def positions(points: Points, q: np.ndarray) -> np.ndarray:
     return points.positions + np.einsum("nji,nj->ni", points.frames, d)
 
 
-def frames(points: Points, q: np.ndarray, poles: np.ndarray) -> np.ndarray:
-    """Deformed section frames (n, 3, 3), rows (i1, i2, i3) in global components (Eq. 4)."""
-    z = point_z(points, q)
-    return section_frames(z[:, 0:3], z[:, 6], poles[points.element]) @ points.frames
-
-
 class FieldSampler:
     """Samples the fields of a model's states; holds the load data the force recovery needs."""
 
