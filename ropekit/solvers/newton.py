@@ -52,6 +52,20 @@ def residual_floor(mesh) -> float:
     return float(4.0 * np.finfo(float).eps * axial.max() * np.sqrt(mesh.element_count))
 
 
+def _guarded(evaluate: Callable, where: str) -> Callable:
+    """Turn the arithmetic errors of a degenerate configuration into a ConvergenceError: the
+    compiled strain kernels raise ZeroDivisionError (0 ** -n) where the deformed tangent is
+    parallel to the frame chart's pole (Eq. 4-5, 1 - T13^2 = 0) or vanishes."""
+    def guarded(q):
+        try:
+            return evaluate(q)
+        except (ZeroDivisionError, FloatingPointError) as exc:
+            raise ConvergenceError(
+                f"degenerate frame at {where}: a deformed tangent is parallel to its chart's pole "
+                f"or of zero length ({exc})") from exc
+    return guarded
+
+
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
                   floor: float = 0.0):
@@ -65,6 +79,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
+    residual_and_tangent = _guarded(residual_and_tangent, where)
+    residual = _guarded(residual, where)
     system = linear.ReducedSystem(reduction.basis, element_dofs)
     q = reduction.particular + system.expand(system.project(q - reduction.particular))
     history: list[float] = []
