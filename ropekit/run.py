@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import ConvergenceError
 from .scene.load import Scene
-from .solvers.dynamic import DynamicSolver
+from .solvers.dynamic import solve_dynamic
 from .solvers.static import solve_static
 from .trajectory import Trajectory
 
@@ -36,26 +36,15 @@ def _static(scene: Scene, progress: Progress | None) -> Trajectory:
 
 
 def _dynamic(scene: Scene, progress: Progress | None) -> Trajectory:
-    """solve_dynamic, counting the time steps for the progress report."""
+    """solve_dynamic with the frame numbers added to the progress report."""
     settings = scene.analysis.settings
-    solver = DynamicSolver(scene.model, settings)
     frames = math.floor(settings.duration * settings.fps + 1e-9)
-    count = [0]
-    step = solver.step
-
-    def counted_step(*args, **kwargs):
-        out = step(*args, **kwargs)
-        count[0] += 1
-        return out
-
-    solver.step = counted_step
 
     def report(t: float, duration: float, info: dict) -> None:
         if progress is not None:
-            progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames,
-                         "steps": count[0]})
+            progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames})
 
-    return solver.run(report)
+    return solve_dynamic(scene.model, settings, progress=report)
 
 
 _SOLVERS: dict[str, Callable[[Scene, Progress | None], Trajectory]] = {

@@ -28,6 +28,7 @@ class Trajectory:
     qdot: np.ndarray | None = None  # (T, ndof) rates, dynamics only
     qddot: np.ndarray | None = None  # (T, ndof) accelerations, dynamics only
     series: dict = field(default_factory=dict)  # per-sample scalars, e.g. "energy/kinetic" (T,)
+    failed_steps: int = 0  # steps cut back and retried (dynamics)
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, dtype=float)

@@ -263,9 +263,16 @@ class DynamicSolver:
         return State(q, v, a, 0.0, reaction)
 
     # ---------------------------------------------------------------- the run
-    def run(self, progress=None) -> Trajectory:
-        """Steps from the initial state to `duration`, recording every frame at 1/fps."""
+    def run(self, progress=None, on_step=None) -> Trajectory:
+        """Steps from the initial state to `duration`, recording every frame at 1/fps.
+
+        progress(t, duration, info) is called after each frame and on_step(state, info) after
+        each accepted step; `info` carries the step's statistics and the running counts
+        "steps" (accepted) and "failed_steps" (cut back and retried). The trajectory keeps
+        `failed_steps` too.
+        """
         s = self.settings
+        self.failed_steps = 0
         wall = _time.perf_counter()
         state = self.initial_state()
         n_frames = int(math.floor(s.duration * s.fps + 1e-9))
@@ -283,6 +290,7 @@ class DynamicSolver:
             try:
                 new, info = self.step(state, h)
             except ConvergenceError as exc:
+                self.failed_steps += 1
                 dt = h * s.shrink
                 if dt < s.dt_min:
                     traj = self._trajectory(frames, energy, steps, "failed", str(exc), wall)
@@ -294,6 +302,9 @@ class DynamicSolver:
             driver_work += info["driver_work"]
             steps.append({"time": new.t, "dt": h, "iterations": info["iterations"],
                           "residual": info["residuals"][-1] if info["residuals"] else 0.0})
+            info.update(steps=len(steps), failed_steps=self.failed_steps)
+            if on_step is not None:
+                on_step(new, info)
             if s.adaptive:
                 factor = min(step_factor(info["iterations"], s), self.error_factor(state, new, h))
                 dt = float(np.clip(dt * factor, s.dt_min, s.max_step))
@@ -315,6 +326,7 @@ class DynamicSolver:
             self.model, np.array([f.t for f in frames]), np.array([f.q for f in frames]), steps,
             status, message, _time.perf_counter() - wall, load_factor=np.ones(len(frames)),
             qdot=np.array([f.v for f in frames]), qddot=np.array([f.a for f in frames]), series=series,
+            failed_steps=self.failed_steps,
         )
 
 
@@ -337,6 +349,7 @@ def step_factor(iterations: int, settings: DynamicSettings) -> float:
     return 1.0
 
 
-def solve_dynamic(model, settings: DynamicSettings, *, progress=None) -> Trajectory:
-    """Run a dynamic analysis; on final failure raises ConvergenceError with `.result`."""
-    return DynamicSolver(model, settings).run(progress)
+def solve_dynamic(model, settings: DynamicSettings, *, progress=None, on_step=None) -> Trajectory:
+    """Run a dynamic analysis (see DynamicSolver.run); on final failure raises
+    ConvergenceError with `.result`."""
+    return DynamicSolver(model, settings).run(progress, on_step)

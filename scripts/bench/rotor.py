@@ -29,9 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ropekit.errors import ConvergenceError
 from ropekit.scene import load_scene
-from ropekit.solvers.dynamic import DynamicSolver
+from ropekit.solvers.dynamic import solve_dynamic
 
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "rotor_spinup.toml"
 PAPER_SECONDS_PER_STEP = 1.5
@@ -40,23 +39,9 @@ GOAL_WALL_SECONDS = 2.0
 GOAL_HISTORY_ERROR = 0.01
 
 
-class CountingSolver(DynamicSolver):
-    """DynamicSolver that counts the steps that failed and were retried with a smaller dt."""
-
-    failed = 0
-
-    def step(self, state, dt):
-        try:
-            return super().step(state, dt)
-        except ConvergenceError:
-            self.failed += 1
-            raise
-
-
 def run(label: str, settings, model) -> dict:
-    solver = CountingSolver(model, settings)
     wall = time.perf_counter()
-    traj = solver.run()
+    traj = solve_dynamic(model, settings)
     wall = time.perf_counter() - wall
     rod = model.rods[0]
     tip = np.array([traj.sample(rod.name, [rod.length], frame=i).positions[0] for i in range(len(traj))])
@@ -71,7 +56,7 @@ def run(label: str, settings, model) -> dict:
         "dt_max_s": settings.max_step,
         "wall_seconds": wall,
         "steps": len(traj.steps),
-        "failed_steps": solver.failed,
+        "failed_steps": traj.failed_steps,
         "newton_iterations_mean": float(iterations.mean()),
         "newton_iterations_total": int(iterations.sum()),
         "dt_mean_s": float(dts.mean()),
@@ -109,7 +94,7 @@ def main() -> None:
     model, base = scene.model, scene.analysis.settings
     print(json.dumps({"bench": "machine", "python": platform.python_version(), "processor": platform.machine(),
                       "cpus": os.cpu_count(), "numpy": np.__version__}), flush=True)
-    CountingSolver(model, replace(base, duration=0.05)).run()  # compile and warm caches
+    solve_dynamic(model, replace(base, duration=0.05))  # compile and warm caches
 
     shipped = run("scene as shipped", base, model)
     fixed = run("baseline: fixed dt = 1.2 ms (the paper's average step)",

@@ -59,11 +59,10 @@ from scipy.interpolate import CubicSpline
 from scipy.linalg import eigh
 from scipy.optimize import root
 
-from ropekit.errors import ConvergenceError
 from ropekit.fem.blocks import BlockMatrix
 from ropekit.fem.mass import element_mass
 from ropekit.scene import load_scene
-from ropekit.solvers.dynamic import DynamicSolver
+from ropekit.solvers.dynamic import solve_dynamic
 from ropekit.solvers.modal import natural_frequencies
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -196,53 +195,39 @@ def quasi_static_tip(blade: Blade, times) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- the run
-class RecordingSolver(DynamicSolver):
-    """DynamicSolver that keeps the tip's global position at every accepted step and counts
-    the steps that failed (and were retried with a smaller dt)."""
+class TipRecord:
+    """The tip's global position at every accepted step (an on_step callback)."""
 
-    def __init__(self, model, settings) -> None:
-        super().__init__(model, settings)
+    def __init__(self, model) -> None:
         rod = model.rods[0]
-        tip = model.mesh.node_dofs(0, rod.node_count - 1)[:3]
         ref = rod.centerline.evaluate([rod.length])
-        self._tip = (tip, ref.positions[0], ref.frames[0])
-        self.failed = 0
+        self._tip = (model.mesh.node_dofs(0, rod.node_count - 1)[:3], ref.positions[0], ref.frames[0])
         self.record: list[tuple[float, np.ndarray]] = []
 
     def tip(self, q: np.ndarray) -> np.ndarray:
         dofs, r0, t0 = self._tip
         return r0 + t0.T @ q[dofs]
 
-    def initial_state(self):
-        state = super().initial_state()
-        self.record = [(state.t, self.tip(state.q))]
-        return state
-
-    def step(self, state, dt):
-        try:
-            new, info = super().step(state, dt)
-        except ConvergenceError:
-            self.failed += 1
-            raise
-        self.record.append((new.t, self.tip(new.q)))
-        return new, info
+    def __call__(self, state, info) -> None:
+        self.record.append((state.t, self.tip(state.q)))
 
 
 def run(scene_path=SCENE, duration: float | None = None):
-    """Run the scene (optionally shortened); returns (scene, trajectory, solver, wall [s])."""
+    """Run the scene (optionally shortened); returns (scene, trajectory, tip record, wall [s])."""
     from dataclasses import replace
 
     scene = load_scene(scene_path)
     settings = scene.analysis.settings
     if duration is not None:
         settings = replace(settings, duration=duration)
-    solver = RecordingSolver(scene.model, settings)
+    tips = TipRecord(scene.model)
     wall = time.perf_counter()
-    traj = solver.run()
-    return scene, traj, solver, time.perf_counter() - wall
+    traj = solve_dynamic(scene.model, settings, on_step=tips)
+    tips.record.insert(0, (0.0, tips.tip(traj.q[0])))
+    return scene, traj, tips, time.perf_counter() - wall
 
 
-def step_signal(solver: RecordingSolver, fs: float = FS):
+def step_signal(solver: TipRecord, fs: float = FS):
     """The tip z of every accepted step, resampled at fs: (t, z)."""
     t = np.array([r[0] for r in solver.record])
     z = np.array([r[1][2] for r in solver.record])
@@ -446,7 +431,7 @@ def main() -> None:
     steps = traj.steps
     iterations = np.array([s["iterations"] for s in steps])
     dts = np.array([s["dt"] for s in steps])
-    print(f"ran {settings.duration} s: {len(steps)} steps ({solver.failed} failed and retried), "
+    print(f"ran {settings.duration} s: {len(steps)} steps ({traj.failed_steps} failed and retried), "
           f"mean {iterations.mean():.2f} Newton iterations, wall {wall:.1f} s")
 
     # tip history at the frames (Fig. 7b), with the quasi-static reference
@@ -512,7 +497,7 @@ def main() -> None:
         "duration_s": settings.duration,
         "wall_seconds": wall,
         "steps": len(steps),
-        "failed_steps": solver.failed,
+        "failed_steps": traj.failed_steps,
         "newton_iterations_mean": float(iterations.mean()),
         "newton_iterations_total": int(iterations.sum()),
         "dt_mean_s": float(dts.mean()),

@@ -4,7 +4,7 @@ The dynamic tests run the shipped scene assets/scenes/rotor_spinup.toml in full,
 does: the 479 x 50.8 x 0.45 mm titanium blade (20 elements) starts from its static sag under
 gravity and its hub spins up about +z with Omega = 2 pi t rad/s for 4 s (8 revolutions;
 about 2800 adaptive steps, ~5 s here). The run is shared by the tests of this module. The
-tip's vertical position is recorded at every accepted step (a DynamicSolver subclass).
+tip's vertical position is recorded at every accepted step (an on_step callback).
 
 Everything the results are compared with is computed here without ropekit: the quasi-static
 rotating elastica (shooting), Southwell's formula, the Euler-Bernoulli roots and the exact
@@ -25,11 +25,10 @@ from scipy.interpolate import CubicSpline
 from scipy.linalg import eigh
 from scipy.optimize import root
 
-from ropekit.errors import ConvergenceError
 from ropekit.fem.blocks import BlockMatrix
 from ropekit.fem.mass import element_mass
 from ropekit.scene import load_scene
-from ropekit.solvers.dynamic import DynamicSolver
+from ropekit.solvers.dynamic import solve_dynamic
 from ropekit.solvers.modal import natural_frequencies
 
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "rotor_spinup.toml"
@@ -128,42 +127,20 @@ def quasi_static_tip_z(times) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- ropekit side
-class RecordingSolver(DynamicSolver):
-    """Keeps (t, tip z) of every accepted step."""
-
-    def __init__(self, model, settings) -> None:
-        super().__init__(model, settings)
-        self.tip_dof = model.mesh.node_dofs(0, ROD.node_count - 1)[2]  # w of the tip; reference frame = global
-        self.record: list[tuple[float, float]] = []
-        self.failed = 0
-
-    def initial_state(self):
-        state = super().initial_state()
-        self.record = [(0.0, state.q[self.tip_dof])]
-        return state
-
-    def step(self, state, dt):
-        try:
-            new, info = super().step(state, dt)
-        except ConvergenceError:
-            self.failed += 1
-            raise
-        self.record.append((new.t, new.q[self.tip_dof]))
-        return new, info
-
-
 @pytest.fixture(scope="module")
 def spinup():
     scene = load_scene(SCENE)
-    solver = RecordingSolver(scene.model, scene.analysis.settings)
-    traj = solver.run()
+    tip_dof = scene.model.mesh.node_dofs(0, ROD.node_count - 1)[2]  # w of the tip; reference frame = global
+    record = []
+    traj = solve_dynamic(scene.model, scene.analysis.settings,
+                         on_step=lambda state, info: record.append((state.t, state.q[tip_dof])))
     assert traj.status == "completed"
-    t, z = np.array(solver.record).T
+    t, z = np.array([(0.0, traj.q[0][tip_dof])] + record).T
     keep = np.concatenate([[True], np.diff(t) > 1e-12])
     grid = np.arange(0.0, t[-1] + 0.5 / FS, 1.0 / FS)
     tip_z = np.array([traj.sample(ROD.name, [L], frame=i).positions[0, 2] for i in range(len(traj))])
     print(f"\nrotor spin-up, {scene.analysis.settings.duration} s: {len(traj.steps)} steps "
-          f"({solver.failed} failed and retried), "
+          f"({traj.failed_steps} failed and retried), "
           f"{np.mean([s['iterations'] for s in traj.steps]):.2f} Newton iterations per step, "
           f"{traj.wall_seconds:.1f} s")
     return {"traj": traj, "frame_z": tip_z, "t": grid, "z": CubicSpline(t[keep], z[keep])(grid)}
