@@ -663,7 +663,8 @@ CENTERLINE = Tagged("kind", {
     ), doc="Smooth curve through points."),
 }, doc="The reference (unloaded) centerline, picked by `kind`.")
 
-MAX_ELEMENTS = 10_000
+MAX_ELEMENTS = 100_000
+"""A guard against typos: the mesh of 100,000 elements alone takes about 450 MB."""
 
 ROD = Table((
     Field("material", String(name=True), unit="", doc="A name from `[materials]`."),

@@ -280,7 +280,7 @@ BAD = [
     (lambda d: d["materials"]["steel"].pop("poisson_ratio"), "materials.steel",
      r"give one of 'poisson_ratio' and 'shear_modulus'"),
     (lambda d: d["materials"]["steel"].pop("density"), "materials.steel", r"missing required key 'density'"),
-    (lambda d: rope(d).update(elements=0), "rods.rope.elements", r"must be an integer in \[1, 10000\], got 0"),
+    (lambda d: rope(d).update(elements=0), "rods.rope.elements", r"must be an integer in \[1, 100000\], got 0"),
     (lambda d: rope(d).update(elements=2.5), "rods.rope.elements", r"expected an integer, got float 2.5"),
     (lambda d: rope(d).update(elements=True), "rods.rope.elements", r"expected an integer, got boolean true"),
     (lambda d: rope(d).update(material="stel"), "rods.rope.material",
