@@ -6,6 +6,8 @@ computed once and each assembly is a single pass over the (E, 14, 14) block arra
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
@@ -21,28 +23,41 @@ def _scatter(target_index, values, out):
         out[target_index[i]] += values[i]
 
 
+_NO_TANGENT = np.zeros((1, 14, 14))
+"""Placeholder tangent array for force-only evaluations (the kernel does not touch it)."""
+
+
 class Assembler:
     """Internal energy, force (ndof,) and tangent (CSR, ndof x ndof) of a mesh at q."""
 
     def __init__(self, mesh) -> None:
         self.mesh = mesh
-        n = mesh.dof_count
-        d = mesh.element_dofs
+        self._fe = np.zeros((mesh.element_count, 14))
+        self._ke = None  # (E, 14, 14), allocated on the first tangent
+
+    @cached_property
+    def _pattern(self):
+        """The CSR pattern of the mesh and where each block entry lands in it: built only when
+        a CSR tangent is asked for (the solvers reduce element blocks directly)."""
+        n = self.mesh.dof_count
+        d = self.mesh.element_dofs
         rows = np.repeat(d, 14, axis=1).ravel()
         cols = np.tile(d, (1, 14)).ravel()
-        keys = rows.astype(np.int64) * n + cols
-        unique, self._target = np.unique(keys, return_inverse=True)
-        self._rows, self._cols = unique // n, unique % n
-        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(self._rows, minlength=n))])
-        self._fe = np.zeros((mesh.element_count, 14))
-        self._ke = np.zeros((mesh.element_count, 14, 14))
+        unique, target = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
+        rows, cols = unique // n, unique % n
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
+        return target, cols, indptr
 
     def element_blocks(self, q: np.ndarray, tangent: bool = True):
-        """Element energies (E,), forces (E, 14) and tangents (E, 14, 14) at q."""
+        """Element energies (E,), forces (E, 14) and tangents (E, 14, 14, None without
+        `tangent`) at q."""
         m = self.mesh
+        if tangent and self._ke is None:
+            self._ke = np.zeros((m.element_count, 14, 14))
+        ke = self._ke if tangent else _NO_TANGENT
         energy = element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness,
-                                m.element_dofs, q, self._fe, self._ke, tangent)
-        return energy, self._fe, self._ke
+                                m.element_dofs, q, self._fe, ke, tangent)
+        return energy, self._fe, ke if tangent else None
 
     def energy(self, q: np.ndarray) -> float:
         """Strain energy [J] (Eq. 13a)."""
@@ -56,9 +71,10 @@ class Assembler:
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
         """Sum element blocks (E, 14, 14) into a global CSR matrix of the mesh's pattern."""
         n = self.mesh.dof_count
-        data = np.empty(len(self._rows))
-        _scatter(self._target, np.ascontiguousarray(blocks).ravel(), data)
-        return sp.csr_matrix((data, self._cols, self._indptr), shape=(n, n))
+        target, cols, indptr = self._pattern
+        data = np.empty(len(cols))
+        _scatter(target, np.ascontiguousarray(blocks).ravel(), data)
+        return sp.csr_matrix((data, cols, indptr), shape=(n, n))
 
     def force_and_blocks(self, q: np.ndarray) -> tuple[np.ndarray, BlockMatrix]:
         """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays)."""

@@ -19,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .element import element_forces, point_strains, section_frames
+from .assembly import Assembler
+from .element import point_strains, section_frames
 from .loads import MomentLoads, distributed_per_length, element_dead_loads, point_forces
 from .mass import element_mass
 from .mesh import Points, point_z
@@ -56,14 +57,12 @@ class FieldSampler:
         self._start_frames = starts.frames
         self._start_skew = skew(starts.curvatures)
         self._mass = None
+        self._assembler = Assembler(self.mesh)
 
     def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None) -> np.ndarray:
         """Section force (E, 3) [N], global, at the first node of every element."""
         m = self.mesh
-        fe = np.zeros((m.element_count, 14))
-        element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness, m.element_dofs, q,
-                       fe, np.zeros((1, 14, 14)), False)
-        residual = fe - load_factor * self.dead
+        residual = self._assembler.element_blocks(q, tangent=False)[1] - load_factor * self.dead
         if self.moments:
             residual -= load_factor * self.moments.element_forces(q)
         if acceleration is not None:

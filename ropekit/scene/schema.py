@@ -875,6 +875,24 @@ SCENE = Table((
 # ----------------------------------------------------------------------------- documentation
 
 
+def all_keys(kind=None, out: set[str] | None = None) -> set[str]:
+    """Every key name, tag and tagged variant the schema knows (default: the whole scene)."""
+    kind = SCENE if kind is None else kind
+    out = set() if out is None else out
+    if isinstance(kind, Table):
+        for f in kind.fields:
+            out.add(f.name)
+            all_keys(f.type, out)
+    elif isinstance(kind, Tagged):
+        out.add(kind.tag)
+        out.update(kind.variants)
+        for table in kind.variants.values():
+            all_keys(table, out)
+    elif isinstance(kind, (NamedTables, ArrayOf)):
+        all_keys(kind.item, out)
+    return out
+
+
 def _default_text(f: Field) -> str:
     if f.required:
         return "required"

@@ -22,22 +22,7 @@ def fuzz(examples: int):
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-def _all_keys(kind, out: set[str]) -> set[str]:
-    if isinstance(kind, schema.Table):
-        for f in kind.fields:
-            out.add(f.name)
-            _all_keys(f.type, out)
-    elif isinstance(kind, schema.Tagged):
-        out.add(kind.tag)
-        out.update(kind.variants)
-        for table in kind.variants.values():
-            _all_keys(table, out)
-    elif isinstance(kind, (schema.NamedTables, schema.ArrayOf)):
-        _all_keys(kind.item, out)
-    return out
-
-
-KNOWN = sorted(_all_keys(schema.SCENE, set()) | {"start", "end", "steel", "rope", "beam", "blade"})
+KNOWN = sorted(schema.all_keys() | {"start", "end", "steel", "rope", "beam", "blade"})
 
 numbers = st.one_of(
     st.integers(-5, 40),

@@ -536,24 +536,9 @@ def test_errors_in_files_name_the_file(tmp_path):
 # ----------------------------------------------------------------------------- the documentation
 
 
-def _schema_keys(kind, out: set[str]) -> set[str]:
-    if isinstance(kind, schema.Table):
-        for f in kind.fields:
-            out.add(f.name)
-            _schema_keys(f.type, out)
-    elif isinstance(kind, schema.Tagged):
-        out.add(kind.tag)
-        out.update(kind.variants)
-        for table in kind.variants.values():
-            _schema_keys(table, out)
-    elif isinstance(kind, (schema.NamedTables, schema.ArrayOf)):
-        _schema_keys(kind.item, out)
-    return out
-
-
 def test_docs_list_every_key():
     text = DOCS.read_text(encoding="utf-8")
-    missing = sorted(k for k in _schema_keys(schema.SCENE, set()) if f"`{k}`" not in text and f'"{k}"' not in text)
+    missing = sorted(k for k in schema.all_keys() if f"`{k}`" not in text and f'"{k}"' not in text)
     assert not missing, f"keys missing from {DOCS.name}: {missing}"
 
 
