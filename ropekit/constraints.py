@@ -136,14 +136,16 @@ class ConstraintSystem:
                 groups.setdefault(find(int(it.dofs[0])), []).append(k)
         return [(np.unique(np.concatenate([self.items[k].dofs for k in ks])), ks) for ks in groups.values()]
 
-    def rows(self, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> list[list[Row]]:
-        """Rows of every constraint at load factor lam and time [s] (for drivers).
+    def rows(self, lam: float, time: float = 0.0, near: np.ndarray | None = None,
+             chart=None) -> list[list[Row]]:
+        """Rows of every constraint at load factor lam and time [s] (for drivers), with held
+        rolls expressed in the frame chart `chart` (default: the reference chart).
 
         A held roll angle is defined modulo 2 pi; with `near` (a state) it is taken on the
         branch closest to that state's phi, so a spinning support winds the rod instead of
         jumping back.
         """
-        pole_of = self.model.mesh.poles
+        chart = chart if chart is not None else self.model.mesh.reference_chart
         out = []
         for it in self.items:
             con, pts, tag = it.constraint, it.points, it.tag
@@ -166,7 +168,7 @@ class ConstraintSystem:
                 g_a = pts.G[0, 0:3]
                 # tangent direction: a . n = 0 for the two section axes of the held frame
                 rows += [Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag) for n in (local[1], local[2])]
-                phi = _roll(local[0], local[1], pole_of[pts.element[0]])
+                phi = _roll(local[0], local[1], chart.at(pts.element)[0])
                 if near is not None:
                     current = float(pts.G[0, 6] @ near[dofs])
                     phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
@@ -184,13 +186,16 @@ class ConstraintSystem:
             out.append(rows)
         return out
 
-    def reduce(self, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
-        """Null-space basis and particular solution at load factor lam and time (roll angles on
-        the branch nearest the state `near`). Cached by lam when no support moves."""
-        key = lam if not self.moving else None
+    def reduce(self, lam: float, time: float = 0.0, near: np.ndarray | None = None,
+               chart=None) -> Reduction:
+        """Null-space basis and particular solution at load factor lam and time (roll angles in
+        `chart`, on the branch nearest the state `near`). Cached by lam and chart when no
+        support moves."""
+        chart = chart if chart is not None else self.model.mesh.reference_chart
+        key = (lam, chart.key) if not self.moving else None
         if key is not None and key in self._cache:
             return self._cache[key]
-        red = self._reduce(self.rows(lam, time, near))
+        red = self._reduce(self.rows(lam, time, near, chart))
         if key is not None:
             if len(self._cache) > 64:
                 self._cache.clear()
@@ -213,7 +218,7 @@ class ConstraintSystem:
         return out
 
     def consistent_rates(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, time: float,
-                         step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+                         chart=None, step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
         """v, a with their constrained components replaced by the supports' own motion.
 
         Differentiating C(t) q = c(t): C v = c' - C' q and C a = c'' - C'' q - 2 C' v. The
@@ -223,12 +228,12 @@ class ConstraintSystem:
         is noise that grows as dt shrinks; this keeps it out of the next step.
         """
         v, a = v.copy(), a.copy()
-        now = self._block_systems(self.rows(1.0, time, q))
+        now = self._block_systems(self.rows(1.0, time, q, chart))
         if not self.moving:
             before = after = now
         else:
-            before = self._block_systems(self.rows(1.0, time - step, q))
-            after = self._block_systems(self.rows(1.0, time + step, q))
+            before = self._block_systems(self.rows(1.0, time - step, q, chart))
+            after = self._block_systems(self.rows(1.0, time + step, q, chart))
         for (dofs, c, rhs, _), (_, cm, rm, _), (_, cp, rp, _) in zip(now, before, after):
             dc, drhs = (cp - cm) / (2 * step), (rp - rm) / (2 * step)
             ddc, ddrhs = (cp - 2 * c + cm) / step**2, (rp - 2 * rhs + rm) / step**2
@@ -272,6 +277,6 @@ class ConstraintSystem:
         return Reduction(basis, particular)
 
 
-def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None) -> Reduction:
+def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None, chart=None) -> Reduction:
     """Null-space basis and particular solution of the model's constraints (see ConstraintSystem)."""
-    return model.constraint_system.reduce(lam, time, near)
+    return model.constraint_system.reduce(lam, time, near, chart)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .fem.chart import Chart
 from .fem.fields import Fields, FieldSampler
 
 
@@ -29,11 +30,14 @@ class Trajectory:
     qddot: np.ndarray | None = None  # (T, ndof) accelerations, dynamics only
     series: dict = field(default_factory=dict)  # per-sample scalars, e.g. "energy/kinetic" (T,)
     failed_steps: int = 0  # steps cut back and retried (dynamics)
+    poles: np.ndarray | None = None  # (T, elements, 3) the frame chart of each sample (fem/chart.py)
+    reanchors: int = 0  # element re-anchorings of the chart over the run
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, dtype=float)
         self.load_factor = self.time.copy() if self.load_factor is None else np.asarray(self.load_factor, float)
         self._sampler = None
+        self._charts: dict = {}
 
     @property
     def sampler(self) -> FieldSampler:
@@ -44,13 +48,26 @@ class Trajectory:
     def __len__(self) -> int:
         return len(self.time)
 
+    def chart(self, frame: int = -1) -> Chart:
+        """The frame chart of a sample (the reference chart when no poles were recorded)."""
+        mesh = self.model.mesh
+        if self.poles is None:
+            return mesh.reference_chart
+        poles = self.poles[frame]
+        key = poles.tobytes()
+        if key not in self._charts:
+            if len(self._charts) > 8:
+                self._charts.clear()
+            self._charts[key] = Chart(mesh, poles)
+        return self._charts[key]
+
     def sample(self, rod: str, s=None, frame: int = -1) -> Fields:
         """Fields of a rod at arc lengths s [m] (default: its nodes) in one time sample."""
         i = self.model.rod_index(rod)
         r = self.model.rods[i]
         s = r.node_s if s is None else s
         accel = None if self.qddot is None else self.qddot[frame]
-        return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]), accel)
+        return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]), accel, self.chart(frame))
 
     def node_fields(self, rod: str) -> list[Fields]:
         """Fields at the nodes of a rod, one per time sample."""
@@ -59,7 +76,7 @@ class Trajectory:
     def arrays(self) -> dict[str, np.ndarray]:
         """The result.npz contents: time, q, and per rod s, positions, frames, forces, moments."""
         out = {"time": np.asarray(self.time, dtype=float), "q": np.asarray(self.q)}
-        for key in ("qdot", "qddot"):
+        for key in ("qdot", "qddot", "poles"):
             if getattr(self, key) is not None:
                 out[key] = np.asarray(getattr(self, key))
         out.update({key: np.asarray(value) for key, value in self.series.items()})

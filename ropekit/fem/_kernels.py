@@ -931,3 +931,42 @@ def moment_follower_jet(y, p, m, gen, dgen):
     dgen[3, 1] = 0
     dgen[3, 2] = 0
     dgen[3, 3] = 0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def roll_rate_jet(a, p, w, dw):
+    """The pole's share of the roll rate about i1, w (3,) with dtheta1 = dphi + w . da, and its Jacobian dw/da (3, 3), for the tangent a and the unit pole p (reference components)."""
+    a0, a1, a2 = a[0], a[1], a[2]
+    p0, p1, p2 = p[0], p[1], p[2]
+    x0 = a1*p2 - a2*p1
+    x1 = a0*p0 + a1*p1 + a2*p2
+    x2 = a0**2 + a1**2 + a2**2
+    x3 = 1/(-x1**2 + x2)
+    x4 = x3/sqrt(x2)
+    x5 = x1*x4
+    x6 = a0*p2 - a2*p0
+    x7 = a0*p1 - a1*p0
+    x8 = x1/x2
+    x9 = a0*x8
+    x10 = p0*x1
+    x11 = 2*x1*x3
+    x12 = x11*(a0 - x10)
+    x13 = -p2*x1
+    x14 = a1*x8
+    x15 = p1*x1
+    x16 = -x15
+    x17 = x11*(a1 + x16)
+    x18 = a2*x8
+    x19 = x11*(a2 + x13)
+    w[0] = -x0*x5
+    w[1] = x5*x6
+    w[2] = -x5*x7
+    dw[0, 0] = x0*x4*(-p0 + x12 + x9)
+    dw[0, 1] = x4*(-p1*x0 + x0*x14 + x0*x17 + x13)
+    dw[0, 2] = x4*(-p2*x0 + x0*x18 + x0*x19 + x15)
+    dw[1, 0] = x4*(p0*x6 - x12*x6 - x13 - x6*x9)
+    dw[1, 1] = x4*x6*(p1 - x14 - x17)
+    dw[1, 2] = x4*(p2*x6 - x10 - x18*x6 - x19*x6)
+    dw[2, 0] = x4*(-p0*x7 + x12*x7 + x16 + x7*x9)
+    dw[2, 1] = x4*(-p1*x7 + x10 + x14*x7 + x17*x7)
+    dw[2, 2] = x4*x7*(-p2 + x18 + x19)

@@ -48,24 +48,29 @@ class Assembler:
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
         return target, cols, indptr
 
-    def element_blocks(self, q: np.ndarray, tangent: bool = True):
+    def _evaluate(self, q, chart, fe, ke, tangent):
+        m = self.mesh
+        chart = chart if chart is not None else m.reference_chart
+        return element_forces(m.G, m.quadrature_weights, m.kq, chart.arrays, m.stiffness, m.element_dofs, q,
+                              fe, ke, tangent)
+
+    def element_blocks(self, q: np.ndarray, tangent: bool = True, chart=None):
         """Element energies (E,), forces (E, 14) and tangents (E, 14, 14, None without
-        `tangent`) at q."""
+        `tangent`) at q in the frame chart `chart` (default: the mesh's reference chart)."""
         m = self.mesh
         if tangent and self._ke is None:
             self._ke = np.zeros((m.element_count, 14, 14))
         ke = self._ke if tangent else _NO_TANGENT
-        energy = element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness,
-                                m.element_dofs, q, self._fe, ke, tangent)
+        energy = self._evaluate(q, chart, self._fe, ke, tangent)
         return energy, self._fe, ke if tangent else None
 
-    def energy(self, q: np.ndarray) -> float:
+    def energy(self, q: np.ndarray, chart=None) -> float:
         """Strain energy [J] (Eq. 13a)."""
-        return float(self.element_blocks(q, tangent=False)[0].sum())
+        return float(self.element_blocks(q, tangent=False, chart=chart)[0].sum())
 
-    def force(self, q: np.ndarray) -> np.ndarray:
+    def force(self, q: np.ndarray, chart=None) -> np.ndarray:
         """Internal force vector dPi/dq (ndof,)."""
-        _, fe, _ = self.element_blocks(q, tangent=False)
+        _, fe, _ = self.element_blocks(q, tangent=False, chart=chart)
         return self.mesh.scatter(fe)
 
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
@@ -76,15 +81,14 @@ class Assembler:
         _scatter(target, np.ascontiguousarray(blocks).ravel(), data)
         return sp.csr_matrix((data, cols, indptr), shape=(n, n))
 
-    def force_and_blocks(self, q: np.ndarray) -> tuple[np.ndarray, BlockMatrix]:
+    def force_and_blocks(self, q: np.ndarray, chart=None) -> tuple[np.ndarray, BlockMatrix]:
         """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays)."""
         fe = np.empty((self.mesh.element_count, 14))
         ke = np.empty((self.mesh.element_count, 14, 14))
-        m = self.mesh
-        element_forces(m.G, m.quadrature_weights, m.kq, m.poles, m.stiffness, m.element_dofs, q, fe, ke, True)
+        self._evaluate(q, chart, fe, ke, True)
         return self.mesh.scatter(fe), BlockMatrix(ke, self.mesh.element_dofs, self.mesh.dof_count)
 
-    def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+    def force_and_tangent(self, q: np.ndarray, chart=None) -> tuple[np.ndarray, sp.csr_matrix]:
         """Internal force (ndof,) and exact tangent stiffness (CSR)."""
-        _, fe, ke = self.element_blocks(q, tangent=True)
+        _, fe, ke = self.element_blocks(q, tangent=True, chart=chart)
         return self.mesh.scatter(fe), self.matrix(ke)

@@ -7,6 +7,10 @@ strains (e, rho1, rho2, rho3) and their derivatives come in closed form from `_k
     f_e = sum_q w_q l G^T dpsi/dz,    K_e = sum_q w_q l G^T d2psi/dz2 G.
 
 The paper differentiated part of the tangent by finite differences; here it is exact.
+
+Each element has its own pole (chart.py). When its end node's phi lives in another chart the
+element uses phi_end + delta(a_end), and the chain rule through delta (first and second
+derivatives from roll_rate_jet) keeps force and tangent exact.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import strain_jet
+from ._kernels import roll_rate_jet, strain_jet
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -45,16 +49,67 @@ def _point_energy_jet(z, k, p, stiff, grad, hess, eps, jac, h4):
 def _scratch():
     """Work arrays of one element evaluation, allocated once per thread of work."""
     return (np.empty(14), np.empty(8), np.empty(8), np.empty((8, 8)), np.empty((8, 14)),
-            np.empty(14), np.empty((14, 14)), np.empty(4), np.empty((4, 8)), np.empty((4, 8, 8)))
+            np.empty(14), np.empty((14, 14)), np.empty(4), np.empty((4, 8)), np.empty((4, 8, 8)),
+            np.empty(14), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
+def _c2(p, a, out):
+    """out = normalize(p x a)."""
+    out[0] = p[1] * a[2] - p[2] * a[1]
+    out[1] = p[2] * a[0] - p[0] * a[2]
+    out[2] = p[0] * a[1] - p[1] * a[0]
+    m = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+    out[0] /= m
+    out[1] /= m
+    out[2] /= m
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw_a, w_b, dw_b):
+    """delta of chart.conversion at the element's end tangent, its gradient u (14,) and Hessian
+    hd (3, 3) with respect to that tangent; scratch3 (3, 3) holds a, c2(p_node), c2(p_elem)."""
+    a, c_from, c_to = scratch3[0], scratch3[1], scratch3[2]
+    op = end_tangent[e]
+    for i in range(3):
+        acc = 0.0
+        for j in range(14):
+            acc += op[i, j] * qe[j]
+        a[i] = acc
+    a[0] += 1.0
+    _c2(p_node, a, c_from)
+    _c2(p_elem, a, c_to)
+    n = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    cross = ((c_to[1] * c_from[2] - c_to[2] * c_from[1]) * a[0]
+             + (c_to[2] * c_from[0] - c_to[0] * c_from[2]) * a[1]
+             + (c_to[0] * c_from[1] - c_to[1] * c_from[0]) * a[2]) / n
+    dot = c_to[0] * c_from[0] + c_to[1] * c_from[1] + c_to[2] * c_from[2]
+    # d delta = (w(p_node) - w(p_elem)) . da: the roll of the section is the same in both charts
+    roll_rate_jet(a, p_node, w_a, dw_a)
+    roll_rate_jet(a, p_elem, w_b, dw_b)
+    for j in range(14):
+        acc = 0.0
+        for i in range(3):
+            acc += op[i, j] * (w_a[i] - w_b[i])
+        u[j] = acc
+    for i in range(3):
+        for m in range(3):
+            hd[i, m] = 0.5 * (dw_a[i, m] - dw_b[i, m] + dw_a[m, i] - dw_b[m, i])
+    return np.arctan2(cross, dot)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
-    qe, z, grad, hess, hg, f, kk, eps, jac, h4 = scratch
+    qe, z, grad, hess, hg, f, kk, eps, jac, h4, u, hd, w_a, dw_a, w_b, dw_b = scratch
+    poles, end_poles, converts, end_tangent = chart
     n_q = weights.shape[1]
     for j in range(14):
         qe[j] = q[element_dofs[e, j]]
+    convert = converts[e]
+    if convert:
+        qe[13] += _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, hg[0:3, 0:3],
+                                  w_a, dw_a, w_b, dw_b)
     f[:] = 0.0
     if with_tangent:
         kk[:, :] = 0.0
@@ -89,30 +144,54 @@ def _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_
                     if gia != 0.0:
                         for b in range(a, 14):
                             kk[a, b] += gia * hg[i, b]
-    fe[e] = f
     if with_tangent:
         for a in range(14):
-            for b in range(a, 14):
-                ke[e, a, b] = kk[a, b]
-                ke[e, b, a] = kk[a, b]
+            for b in range(a + 1, 14):
+                kk[b, a] = kk[a, b]
+    if convert:
+        _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent)
+    fe[e] = f
+    if with_tangent:
+        ke[e] = kk
     return en
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent):
+    """f, K of phi_end + delta(q_e) from those of phi_end: f + f13 u and
+    K + u K13^T + K13 u^T + K1313 u u^T + f13 A^T hd A with A the end-tangent operator."""
+    f13 = f[13]
+    if with_tangent:
+        k13 = kk[13].copy()
+        k1313 = k13[13]
+        op = end_tangent[e]
+        for a in range(14):
+            for b in range(14):
+                acc = 0.0
+                for i in range(3):
+                    if op[i, a] != 0.0:
+                        for m in range(3):
+                            acc += op[i, a] * hd[i, m] * op[m, b]
+                kk[a, b] += u[a] * k13[b] + k13[a] * u[b] + k1313 * u[a] * u[b] + f13 * acc
+    for a in range(14):
+        f[a] += f13 * u[a]
+
+
 @njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _elements_parallel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_parallel(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     for e in prange(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent,
+        energy[e] = _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
                              _scratch())
     return energy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _elements_serial(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_serial(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     scratch = _scratch()
     for e in range(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
+        energy[e] = _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
     return energy
 
 
@@ -120,14 +199,16 @@ PARALLEL_ELEMENTS = 400
 """Below this many elements the thread start-up costs more than it saves."""
 
 
-def element_forces(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent):
+def element_forces(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     """Element energies (E,), forces fe (E, 14) and tangents ke (E, 14, 14), in place.
 
     G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3),
-    poles (E, 3) in reference components, stiffness (E, 4) = (EA, GJ, EI2, EI3).
+    chart = (poles (E, 3) in reference components, end_poles (E, 3) the pole of each end
+    node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
+    a_end = end_tangent q_e + e1) as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3).
     """
     kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
-    return kernel(G, weights, kq, poles, stiffness, element_dofs, q, fe, ke, with_tangent)
+    return kernel(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

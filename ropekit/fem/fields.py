@@ -36,6 +36,15 @@ class Fields(NamedTuple):
     moments: np.ndarray  # (n, 3) M1, M2, M3 [N m], deformed frame
 
 
+def chart_z(mesh, chart, points: Points, q: np.ndarray) -> np.ndarray:
+    """z (n, 8) at points in the element's chart: point_z with the end phi converted (chart.py)."""
+    z = point_z(points, q)
+    delta = chart.end_conversions(mesh, q)[points.element]
+    z[:, 6] += points.xi * delta
+    z[:, 7] += delta / mesh.element_length[points.element]
+    return z
+
+
 def positions(points: Points, q: np.ndarray) -> np.ndarray:
     """Deformed centerline r = R + T0^T d at points (n, 3) [m]."""
     d = np.einsum("nij,nj->ni", points.H, q[points.dofs])
@@ -59,12 +68,13 @@ class FieldSampler:
         self._mass = None
         self._assembler = Assembler(self.mesh)
 
-    def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None) -> np.ndarray:
+    def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None,
+                     chart=None) -> np.ndarray:
         """Section force (E, 3) [N], global, at the first node of every element."""
         m = self.mesh
-        residual = self._assembler.element_blocks(q, tangent=False)[1] - load_factor * self.dead
+        residual = self._assembler.element_blocks(q, tangent=False, chart=chart)[1] - load_factor * self.dead
         if self.moments:
-            residual -= load_factor * self.moments.element_forces(q)
+            residual -= load_factor * self.moments.element_forces(q, chart)
         if acceleration is not None:
             if self._mass is None:
                 self._mass = element_mass(m)
@@ -86,19 +96,21 @@ class FieldSampler:
         return m.mass_per_length[pts.element][:, None] * length * np.einsum("q,nqc->nc", wg, accel)
 
     def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0,
-               acceleration: np.ndarray | None = None) -> Fields:
-        """All fields of one rod at arc lengths s [m] in the state q at `load_factor`, with the
-        inertia of `acceleration` (ndof,) in the force balance when given."""
+               acceleration: np.ndarray | None = None, chart=None) -> Fields:
+        """All fields of one rod at arc lengths s [m] in the state q (frames in `chart`,
+        default the reference chart) at `load_factor`, with the inertia of `acceleration`
+        (ndof,) in the force balance when given."""
         m = self.mesh
         s = np.atleast_1d(np.asarray(s, dtype=float))
         pts = m.rod_points(rod_index, s)
-        z = point_z(pts, q)
-        poles = m.poles[pts.element]
+        chart = chart if chart is not None else m.reference_chart
+        z = chart_z(m, chart, pts, q)
+        poles = chart.at(pts.element)
         eps, _ = point_strains(z, pts.curvatures, poles)
         strains = eps - np.concatenate([np.zeros((len(s), 1)), pts.curvatures], axis=1)
         moments = m.stiffness[pts.element, 1:4] * strains[:, 1:4]
         along = pts.s - m.element_s0[pts.element]
-        force = self.start_forces(q, load_factor, acceleration)[pts.element]
+        force = self.start_forces(q, load_factor, acceleration, chart)[pts.element]
         force -= load_factor * along[:, None] * self.per_length[pts.element]
         if acceleration is not None:
             force += self.inertia_integral(pts, acceleration)

@@ -79,28 +79,30 @@ class MomentLoads:
     def __bool__(self) -> bool:
         return bool(self.items)
 
-    def element_forces(self, q: np.ndarray) -> np.ndarray:
+    def element_forces(self, q: np.ndarray, chart=None) -> np.ndarray:
         """Generalized moment forces per element (E, 14) at full load."""
         fe = np.zeros((self.mesh.element_count, 14))
         gen, dgen = np.empty(4), np.empty((4, 4))
         for pts, m, follower in self.items:
-            self._jet(pts, q, m, follower, gen, dgen)
+            self._jet(pts, q, m, follower, gen, dgen, chart)
             fe[pts.element[0]] += pts.G[0, _ROTATION_ROWS].T @ gen
         return fe
 
-    def _jet(self, pts, q, m, follower, gen, dgen) -> None:
+    def _jet(self, pts, q, m, follower, gen, dgen, chart) -> None:
         y = point_z(pts, q)[0, _ROTATION_ROWS]
-        pole = self.mesh.poles[pts.element[0]]
+        chart = chart if chart is not None else self.mesh.reference_chart
+        pole = chart.at(pts.element)[0]
         (moment_follower_jet if follower else moment_dead_jet)(y, pole, m, gen, dgen)
 
-    def evaluate(self, q: np.ndarray, with_jacobian: bool = True):
-        """Generalized moment forces (ndof,) and d/dq (CSR or None) at full load."""
+    def evaluate(self, q: np.ndarray, with_jacobian: bool = True, chart=None):
+        """Generalized moment forces (ndof,) and d/dq (CSR or None) at full load in `chart`
+        (default: the reference chart)."""
         n = self.mesh.dof_count
         f = np.zeros(n)
         rows, cols, vals = [], [], []
         gen, dgen = np.empty(4), np.empty((4, 4))
         for pts, m, follower in self.items:
-            self._jet(pts, q, m, follower, gen, dgen)
+            self._jet(pts, q, m, follower, gen, dgen, chart)
             g = pts.G[0, _ROTATION_ROWS]  # (4, 14)
             dofs = pts.dofs[0]
             np.add.at(f, dofs, g.T @ gen)

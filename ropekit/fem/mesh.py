@@ -6,6 +6,7 @@ Everything here is computed once per model and then only read.
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -80,8 +81,27 @@ class Mesh:
         self.quadrature_weights = (wg[None, :] * self.element_length[:, None])  # (E, Q) [m]
         self.G = self.quadrature.G.reshape(n_elems, nq, 8, 14)
         self.kq = self.quadrature.curvatures.reshape(n_elems, nq, 3)
-        # the paper's 3-2-1 chart: the pole is the reference iz of every element
-        self.poles = np.tile([0.0, 0.0, 1.0], (n_elems, 1))
+        # every node's operators, taken in the element that starts there (an open rod's last
+        # node in its last element)
+        node_element, node_xi = [], []
+        for i, rod in enumerate(model.rods):
+            first = self.element_offset[i]
+            local = np.minimum(np.arange(rod.node_count), rod.elements - 1)
+            node_element.append(first + local)
+            node_xi.append((np.arange(rod.node_count) > local).astype(float))
+        self.nodes = self.points(np.concatenate(node_element), np.concatenate(node_xi))
+        # frame charts (chart.py): a node's phi lives in its home element's chart
+        self.node_home = self.nodes.element  # (N,)
+        self.end_home = self.node_home[self.connectivity[:, 1]]  # (E,) home of each element's end node
+        ends = self.points(np.arange(n_elems), np.ones(n_elems))
+        self.end_tangent = np.ascontiguousarray(ends.G[:, 0:3])  # (E, 3, 14): a = end_tangent q_e + e1
+
+    @cached_property
+    def reference_chart(self):
+        """The paper's frame chart (pole = reference iz in every element): the chart of q = 0."""
+        from .chart import reference_chart
+
+        return reference_chart(self)
 
     def scatter(self, element_vectors: np.ndarray) -> np.ndarray:
         """Sum element vectors (E, 14) into a global vector (ndof,)."""

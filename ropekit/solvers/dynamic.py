@@ -3,7 +3,8 @@
 A step (MJX-style, a short list of named stages):
 
     constraints at t + dt  ->  predictor  ->  Newton on the balance at the alpha-points
-                           ->  accept (update velocity and acceleration)  ->  adapt dt
+                           ->  accept (update velocity and acceleration)  ->  re-anchor the
+                               frame chart  ->  adapt dt
 
 Newmark average acceleration (beta = 1/4, gamma = 1/2) is the paper's integrator;
 generalized-alpha (Chung & Hulbert 1993) adds controllable damping of the highest modes through
@@ -24,6 +25,7 @@ from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
 from ..fem.loads import element_dead_loads
 from ..fem.blocks import BlockMatrix
+from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.mass import element_mass
 from ..trajectory import Trajectory
 from . import linear
@@ -57,6 +59,7 @@ class DynamicSettings:
     residual_tolerance: float = 1e-7
     increment_tolerance: float = 1e-12
     line_search: bool = True
+    chart: str = "adaptive"
     static: StaticSettings = field(default_factory=StaticSettings)
 
     def __post_init__(self) -> None:
@@ -74,6 +77,8 @@ class DynamicSettings:
             raise ModelError("start = 'velocity' needs an initial_velocity")
         if not (0 < self.shrink < 1 <= self.growth):
             raise ModelError("need 0 < shrink < 1 <= growth")
+        if self.chart not in CHARTS:
+            raise ModelError(f"chart must be one of {CHARTS}, got {self.chart!r}")
 
     @property
     def max_step(self) -> float:
@@ -82,13 +87,15 @@ class DynamicSettings:
 
 @dataclass
 class State:
-    """Unknowns q (ndof,), their rates v and accelerations a, at time t [s]; `reaction` is the
-    balance residual at the accepted solution (nonzero only where supports act)."""
+    """Unknowns q (ndof,), their rates v and accelerations a, at time t [s], in the frame
+    chart `chart`; `reaction` is the balance residual at the accepted solution (nonzero only
+    where supports act)."""
 
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
     t: float
+    chart: Chart
     reaction: np.ndarray | None = None
     energy: dict | None = None  # energies() of this state, once computed
 
@@ -117,6 +124,7 @@ class DynamicSolver:
         self.gravity_force = model.mesh.scatter(element_dead_loads(grav))
         self.gravity_offset = self._gravity_offset()
         self.floor = residual_floor(mesh)
+        self.anchoring = Anchoring(model) if settings.chart == "adaptive" else None
         self._translations = (np.arange(mesh.dof_count) % 7) < 3  # u, v, w of every node
         self._length = max(rod.length for rod in model.rods)
         total_mass = float(np.sum(mesh.mass_per_length * mesh.element_length))
@@ -139,26 +147,26 @@ class DynamicSolver:
     def _energies(self, state: State) -> dict[str, float]:
         return {
             "kinetic": float(0.5 * state.v @ (self.mass @ state.v)),
-            "strain": self.assembler.energy(state.q),
+            "strain": self.assembler.energy(state.q, state.chart),
             "gravity": float(self.gravity_offset - self.gravity_force @ state.q),
         }
 
     # ---------------------------------------------------------------- the step
-    def damping_matrix(self, q: np.ndarray):
+    def damping_matrix(self, q: np.ndarray, chart: Chart):
         d = self.model.damping
         if not d.active:
             return None
         if d.beta > 0:
-            return self.mass.combine(d.alpha, self.assembler.force_and_blocks(q)[1], d.beta)
+            return self.mass.combine(d.alpha, self.assembler.force_and_blocks(q, chart)[1], d.beta)
         return self.mass.combine(d.alpha, self.mass, 0.0)
 
     def step(self, state: State, dt: float) -> tuple[State, dict]:
         """One step from state to state.t + dt. Raises ConvergenceError if Newton fails."""
         am, af, beta, gamma = self.alpha_m, self.alpha_f, self.beta, self.gamma
-        q0, v0, a0 = state.q, state.v, state.a
+        q0, v0, a0, chart = state.q, state.v, state.a, state.chart
         t1 = state.t + dt
-        reduction = reduce(self.model, 1.0, t1, near=q0)
-        damping = self.damping_matrix(q0)
+        reduction = reduce(self.model, 1.0, t1, near=q0, chart=chart)
+        damping = self.damping_matrix(q0, chart)
         predictor = q0 + dt * v0 + dt * dt * (0.5 - beta) * a0
         m_coef = (1.0 - am) / (beta * dt * dt)
         c_coef = (1.0 - af) * gamma / (beta * dt)
@@ -173,10 +181,10 @@ class DynamicSolver:
             qf = (1.0 - af) * x + af * q0
             inertia = self.mass @ ((1.0 - am) * a1 + am * a0)
             if with_tangent:
-                r, k = self.problem.residual_and_tangent(qf, 1.0)
+                r, k = self.problem.residual_and_tangent(qf, 1.0, chart)
                 k = self.mass.combine(m_coef, k, 1.0 - af)
             else:
-                r, k = self.problem.residual(qf, 1.0), None
+                r, k = self.problem.residual(qf, 1.0, chart), None
             r = r + inertia
             if damping is not None:
                 r = r + damping @ ((1.0 - af) * v1 + af * v0)
@@ -197,13 +205,25 @@ class DynamicSolver:
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
         )
         a1, v1 = kinematics(q1)
-        v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1)
+        v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)
         reaction = info.pop("residual_vector")
         previous = state.reaction if state.reaction is not None else reaction
         info["driver_work"] = float(0.5 * (reaction + previous) @ (q1 - q0))
-        new = State(q1, v1, a1, t1, reaction)
+        new = State(q1, v1, a1, t1, chart, reaction)
         self.check_energy(state, new, info["driver_work"])
+        new, info["reanchored"] = self.reanchor(new)
         return new, info
+
+    def reanchor(self, state: State) -> tuple[State, int]:
+        """The state in a chart whose poles are far from the node tangents (fem/chart.py): the
+        same physical frames and angular velocities, phi and its rates re-expressed."""
+        if self.anchoring is None:
+            return state, 0
+        moved = self.anchoring.reanchor(state.chart, state.q, state.v, state.a)
+        if moved.elements.size == 0:
+            return state, 0
+        # the reaction (used only for the supports' work estimate) is kept as it was
+        return State(moved.q, moved.v, moved.a, state.t, moved.chart, state.reaction), int(moved.elements.size)
 
     def check_energy(self, old: State, new: State, driver_work: float) -> None:
         """Reject a step that creates energy: kinetic + strain + potential of the dead loads
@@ -237,11 +257,13 @@ class DynamicSolver:
         s = self.settings
         n = self.model.mesh.dof_count
         if s.start == "static":
-            q = solve_static(self.model, s.static).q[-1]
+            rest = solve_static(self.model, replace(s.static, chart=s.chart))
+            q, chart = rest.q[-1], rest.chart(-1)
         else:
-            q = reduce(self.model, 1.0, 0.0).particular
-        vp, ap = self.model.constraint_system.consistent_rates(q, np.zeros(n), np.zeros(n), 0.0)
-        red = reduce(self.model, 1.0, 0.0, near=q)
+            chart = self.model.mesh.reference_chart
+            q = reduce(self.model, 1.0, 0.0, chart=chart).particular
+        vp, ap = self.model.constraint_system.consistent_rates(q, np.zeros(n), np.zeros(n), 0.0, chart)
+        red = reduce(self.model, 1.0, 0.0, near=q, chart=chart)
         system = linear.ReducedSystem(red.basis, self.model.mesh.element_dofs)
         v = vp.copy()
         if s.start == "velocity":
@@ -252,15 +274,15 @@ class DynamicSolver:
                 dofs = np.array([mesh.node_dofs(i, j) for j in range(rod.node_count)])
                 v_nodes[dofs[:, 0:3]] = frames @ np.asarray(s.initial_velocity, dtype=float)
             v = vp + system.expand(system.project(v_nodes - vp))
-        damping = self.damping_matrix(q)
-        rhs = -(self.problem.residual(q, 1.0) + self.mass @ ap)
+        damping = self.damping_matrix(q, chart)
+        rhs = -(self.problem.residual(q, 1.0, chart) + self.mass @ ap)
         if damping is not None:
             rhs -= damping @ v
         a = ap + system.expand(system.solve(self.mass, system.project(rhs)))
-        reaction = self.problem.residual(q, 1.0) + self.mass @ a
+        reaction = self.problem.residual(q, 1.0, chart) + self.mass @ a
         if damping is not None:
             reaction += damping @ v
-        return State(q, v, a, 0.0, reaction)
+        return State(q, v, a, 0.0, chart, reaction)
 
     # ---------------------------------------------------------------- the run
     def run(self, progress=None, on_step=None) -> Trajectory:
@@ -273,6 +295,7 @@ class DynamicSolver:
         """
         s = self.settings
         self.failed_steps = 0
+        self.reanchors = 0
         wall = _time.perf_counter()
         state = self.initial_state()
         n_frames = int(math.floor(s.duration * s.fps + 1e-9))
@@ -300,6 +323,7 @@ class DynamicSolver:
                     ) from exc
                 continue
             driver_work += info["driver_work"]
+            self.reanchors += info["reanchored"]
             steps.append({"time": new.t, "dt": h, "iterations": info["iterations"],
                           "residual": info["residuals"][-1] if info["residuals"] else 0.0})
             info.update(steps=len(steps), failed_steps=self.failed_steps)
@@ -326,7 +350,8 @@ class DynamicSolver:
             self.model, np.array([f.t for f in frames]), np.array([f.q for f in frames]), steps,
             status, message, _time.perf_counter() - wall, load_factor=np.ones(len(frames)),
             qdot=np.array([f.v for f in frames]), qddot=np.array([f.a for f in frames]), series=series,
-            failed_steps=self.failed_steps,
+            failed_steps=self.failed_steps, poles=np.array([f.chart.poles for f in frames]),
+            reanchors=self.reanchors,
         )
 
 

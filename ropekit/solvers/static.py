@@ -17,6 +17,7 @@ import numpy as np
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
 from ..fem.assembly import Assembler
+from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import MomentLoads, dead_load_vector
 from ..trajectory import Trajectory
 from .newton import residual_floor, solve_reduced
@@ -32,12 +33,15 @@ class StaticSettings:
     increment_tolerance: float = 1e-10
     min_step: float = 1e-4
     line_search: bool = True
+    chart: str = "adaptive"
 
     def __post_init__(self) -> None:
         if not isinstance(self.load_steps, int) or self.load_steps < 1:
             raise ModelError(f"load_steps must be a positive integer, got {self.load_steps!r}")
         if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             raise ModelError(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+        if self.chart not in CHARTS:
+            raise ModelError(f"chart must be one of {CHARTS}, got {self.chart!r}")
 
 
 class StaticProblem:
@@ -49,37 +53,41 @@ class StaticProblem:
         self.dead = dead_load_vector(model)
         self.moments = MomentLoads(model)
 
-    def residual(self, q: np.ndarray, lam: float) -> np.ndarray:
-        r = self.assembler.force(q) - lam * self.dead
+    def residual(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> np.ndarray:
+        """Internal minus external force (ndof,) at q in `chart` (default: the reference
+        chart) and load factor lam."""
+        r = self.assembler.force(q, chart) - lam * self.dead
         if self.moments:
-            r -= lam * self.moments.evaluate(q, with_jacobian=False)[0]
+            r -= lam * self.moments.evaluate(q, with_jacobian=False, chart=chart)[0]
         return r
 
-    def residual_and_tangent(self, q: np.ndarray, lam: float):
+    def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None):
         """Residual (ndof,) and tangent (a BlockMatrix: element blocks plus the moment loads'
-        stiffness as extra entries) at q and load factor lam."""
-        f, k = self.assembler.force_and_blocks(q)
+        stiffness as extra entries) at q in `chart` and load factor lam."""
+        f, k = self.assembler.force_and_blocks(q, chart)
         r = f - lam * self.dead
         if self.moments:
-            fm, km = self.moments.evaluate(q)
+            fm, km = self.moments.evaluate(q, chart=chart)
             r -= lam * fm
             k.extra = (-lam * km).tocoo()
         return r, k
 
-    def load_norm(self, q: np.ndarray, lam: float) -> float:
+    def load_norm(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> float:
         """Norm of the external load at q and lam [N]: the scale of the residual tolerance."""
         ext = lam * self.dead
         if self.moments:
-            ext = ext + lam * self.moments.evaluate(q, with_jacobian=False)[0]
+            ext = ext + lam * self.moments.evaluate(q, with_jacobian=False, chart=chart)[0]
         return float(np.linalg.norm(ext))
 
-def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSettings, time: float = 0.0):
-    """Newton iterations at a fixed load factor. Returns (q, stats) or raises ConvergenceError."""
-    red = reduce(problem.model, lam, time, near=q)
+def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSettings, time: float = 0.0,
+           chart: Chart | None = None):
+    """Newton iterations at a fixed load factor in a fixed chart. Returns (q, stats) or raises
+    ConvergenceError."""
+    red = reduce(problem.model, lam, time, near=q, chart=chart)
     return solve_reduced(
-        lambda x: problem.residual_and_tangent(x, lam),
-        lambda x: problem.residual(x, lam),
-        red, q, settings, lambda x: problem.load_norm(x, lam), where=f"load factor {lam:.6g}",
+        lambda x: problem.residual_and_tangent(x, lam, chart),
+        lambda x: problem.residual(x, lam, chart),
+        red, q, settings, lambda x: problem.load_norm(x, lam, chart), where=f"load factor {lam:.6g}",
         element_dofs=problem.model.mesh.element_dofs, floor=residual_floor(problem.model.mesh),
     )
 
@@ -87,39 +95,54 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
 def solve_static(model, settings: StaticSettings | None = None, *, progress=None) -> Trajectory:
     """Static solution of `model` by load stepping from lam = 0 to 1.
 
-    Returns a Trajectory whose `time` holds the load factors of the converged steps. On final
-    failure raises ConvergenceError with `.result` = the trajectory of the converged steps.
+    With the adaptive chart, nodes whose tangent nears their pole are re-anchored after each
+    converged step (fem/chart.py). Returns a Trajectory whose `time` holds the load factors of
+    the converged steps. On final failure raises ConvergenceError with `.result` = the
+    trajectory of the converged steps.
     """
     settings = settings or StaticSettings()
     start = time.perf_counter()
     problem = StaticProblem(model)
     q = np.zeros(model.mesh.dof_count)
-    lams, states, stats = [0.0], [q.copy()], [{"load_factor": 0.0, "iterations": 0, "residuals": []}]
+    chart = model.mesh.reference_chart
+    anchoring = Anchoring(model) if settings.chart == "adaptive" else None
+    lams, states, charts = [0.0], [q.copy()], [chart]
+    stats = [{"load_factor": 0.0, "iterations": 0, "residuals": []}]
+    reanchors = 0
+
+    def trajectory(status: str, message: str) -> Trajectory:
+        return Trajectory(model, np.array(lams), np.array(states), stats, status, message,
+                          time.perf_counter() - start, poles=np.array([c.poles for c in charts]),
+                          reanchors=reanchors)
+
     lam, step = 0.0, 1.0 / settings.load_steps
     while lam < 1.0 - 1e-12:
         target = min(1.0, lam + step)
         if 1.0 - target < 1e-9 * step:  # land on the full load exactly
             target = 1.0
         try:
-            q_new, info = newton(problem, q, target, settings)
+            q_new, info = newton(problem, q, target, settings, chart=chart)
         except ConvergenceError as exc:
             step *= 0.5
             if step < settings.min_step:
-                traj = Trajectory(model, np.array(lams), np.array(states), stats, "failed", str(exc),
-                                  time.perf_counter() - start)
                 raise ConvergenceError(
                     f"static solve failed at load factor {target:.6g} (last converged {lam:.6g}): {exc}",
-                    result=traj,
+                    result=trajectory("failed", str(exc)),
                 ) from exc
             continue
         lam, q = target, q_new
         info.pop("residual_vector", None)
+        if anchoring is not None:
+            moved = anchoring.reanchor(chart, q)
+            chart, q = moved.chart, moved.q
+            reanchors += len(moved.elements)
+            info["reanchored"] = len(moved.elements)
         lams.append(lam)
         states.append(q.copy())
+        charts.append(chart)
         stats.append({"load_factor": lam, **info})
         if progress is not None:
             progress(lam, info)
         if info["iterations"] <= 4:
             step = min(step * 1.5, 1.0 / settings.load_steps)
-    return Trajectory(model, np.array(lams), np.array(states), stats, "completed", "",
-                      time.perf_counter() - start)
+    return trajectory("completed", "")

@@ -51,15 +51,16 @@ def fd_element_tangents(mesh, q: np.ndarray, h: float = 1e-7) -> np.ndarray:
     ql = q[mesh.element_dofs].ravel()
     fe, ke = np.zeros((e, 14)), np.zeros((e, 14, 14))
     out = np.zeros((e, 14, 14))
+    chart = mesh.reference_chart
     for j in range(14):
         plus, minus = ql.copy(), ql.copy()
         plus[local[:, j]] += h
         minus[local[:, j]] -= h
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, plus,
-                       fe, ke, False)
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, chart.arrays,
+                       mesh.stiffness, local, plus, fe, ke, False)
         fp = fe.copy()
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.poles, mesh.stiffness, local, minus,
-                       fe, ke, False)
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, chart.arrays,
+                       mesh.stiffness, local, minus, fe, ke, False)
         out[:, :, j] = (fp - fe) / (2 * h)
     return out
 

@@ -119,7 +119,8 @@ def _axial(skew_matrix):
 def _global_frame(model, q, s):
     pts = model.mesh.rod_points(0, np.atleast_1d(s))
     z = point_z(pts, q)
-    return (section_frames(z[:, 0:3], z[:, 6], model.mesh.poles[pts.element]) @ pts.frames)[0]
+    pole = model.mesh.reference_chart.at(pts.element)
+    return (section_frames(z[:, 0:3], z[:, 6], pole) @ pts.frames)[0]
 
 
 @pytest.mark.parametrize("name", ["line", "helix"])

@@ -94,11 +94,12 @@ def consistent_state(solver: DynamicSolver, q: np.ndarray, v: np.ndarray | None 
     v = np.zeros_like(q) if v is None else v
     m = dense(solver.mass)
     force = solver.problem.residual(q, 1.0)
-    damping = solver.damping_matrix(q)
+    chart = model.mesh.reference_chart
+    damping = solver.damping_matrix(q, chart)
     if damping is not None:
         force = force + damping @ v
     a = -z @ np.linalg.solve(z.T @ m @ z, z.T @ force)
-    return State(q.copy(), v.copy(), a, t, force + m @ a)
+    return State(q.copy(), v.copy(), a, t, chart, force + m @ a)
 
 
 def fixed_step_solver(model, dt: float, **settings) -> DynamicSolver:

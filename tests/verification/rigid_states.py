@@ -22,17 +22,21 @@ def rotation(angle_deg: float, axis) -> np.ndarray:
     return Rotation.from_rotvec(np.radians(angle_deg) * axis / np.linalg.norm(axis)).as_matrix()
 
 
-def node_poles(model, rod_index: int = 0) -> np.ndarray:
-    """The pole (reference components) used at each node: that of the element starting there
-    (the last node of an open rod takes its last element's)."""
-    mesh = model.mesh
-    rod = model.rods[rod_index]
-    first = mesh.element_offset[rod_index]
-    elems = first + np.minimum(np.arange(rod.node_count), rod.elements - 1)
-    return mesh.poles[elems]
+def node_poles(model, rod_index: int = 0, chart=None) -> np.ndarray:
+    """The pole (reference components) of each node of a rod in `chart` (default: the
+    reference chart)."""
+    chart = chart if chart is not None else model.mesh.reference_chart
+    first = model.mesh.node_offset[rod_index]
+    return chart.node_poles[first: first + model.rods[rod_index].node_count]
 
 
-def state_from_configuration(model, r, rp, i2, rod_index: int = 0, q=None) -> np.ndarray:
+def point_poles(model, pts, chart=None):
+    """Poles at mesh points in `chart` (default: the reference)."""
+    chart = chart if chart is not None else model.mesh.reference_chart
+    return chart.at(pts.element)
+
+
+def state_from_configuration(model, r, rp, i2, rod_index: int = 0, q=None, chart=None) -> np.ndarray:
     """q (ndof,) whose nodes of rod `rod_index` have positions r, tangents rp and axes i2
     (all (n_nodes, 3), global components)."""
     mesh = model.mesh
@@ -40,7 +44,7 @@ def state_from_configuration(model, r, rp, i2, rod_index: int = 0, q=None) -> np
     ref = rod.centerline.evaluate(rod.node_s)
     t0, k = ref.frames, ref.curvatures
     q = np.zeros(mesh.dof_count) if q is None else q.copy()
-    poles = node_poles(model, rod_index)
+    poles = node_poles(model, rod_index, chart)
     for j in range(rod.node_count):
         d = t0[j] @ (r[j] - ref.positions[j])
         a = t0[j] @ rp[j]
@@ -63,7 +67,7 @@ def rigid_state(model, Q, t, center=None, rod_index: int = 0) -> np.ndarray:
     return state_from_configuration(model, r, rp, i2, rod_index)
 
 
-def nodal_configuration(model, q, rod_index: int = 0):
+def nodal_configuration(model, q, rod_index: int = 0, chart=None):
     """Global positions, tangents r' and section axes i2 at the nodes of a rod, from q."""
     mesh = model.mesh
     rod = model.rods[rod_index]
@@ -72,7 +76,7 @@ def nodal_configuration(model, q, rod_index: int = 0):
     d = np.einsum("nij,nj->ni", pts.H, q[pts.dofs])
     r = pts.positions + np.einsum("nji,nj->ni", pts.frames, d)
     rp = np.einsum("nji,nj->ni", pts.frames, z[:, 0:3])
-    local = section_frames(z[:, 0:3], z[:, 6], mesh.poles[pts.element])
+    local = section_frames(z[:, 0:3], z[:, 6], point_poles(model, pts, chart))
     i2 = np.einsum("nji,nj->ni", pts.frames, local[:, 1])
     return r, rp, i2
 
@@ -89,11 +93,11 @@ def sample_points(model, s, rod_index: int = 0):
     return model.mesh.rod_points(rod_index, np.atleast_1d(np.asarray(s, dtype=float)))
 
 
-def sample_strains(model, q, s, rod_index: int = 0) -> np.ndarray:
+def sample_strains(model, q, s, rod_index: int = 0, chart=None) -> np.ndarray:
     """Strains minus their reference values (n, 4): e, rho1 - k1, rho2 - k2, rho3 - k3."""
     pts = sample_points(model, s, rod_index)
     z = point_z(pts, q)
-    eps, _ = point_strains(z, pts.curvatures, model.mesh.poles[pts.element])
+    eps, _ = point_strains(z, pts.curvatures, point_poles(model, pts, chart))
     return eps - np.concatenate([np.zeros((len(z), 1)), pts.curvatures], axis=1)
 
 
@@ -104,8 +108,8 @@ def sample_positions(model, q, s, rod_index: int = 0) -> np.ndarray:
     return pts.positions + np.einsum("nji,nj->ni", pts.frames, d)
 
 
-def sample_frames(model, q, s, rod_index: int = 0) -> np.ndarray:
+def sample_frames(model, q, s, rod_index: int = 0, chart=None) -> np.ndarray:
     """Deformed section frames (n, 3, 3), rows i1, i2, i3 in global components."""
     pts = sample_points(model, s, rod_index)
     z = point_z(pts, q)
-    return section_frames(z[:, 0:3], z[:, 6], model.mesh.poles[pts.element]) @ pts.frames
+    return section_frames(z[:, 0:3], z[:, 6], point_poles(model, pts, chart)) @ pts.frames
