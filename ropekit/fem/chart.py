@@ -177,7 +177,7 @@ class Anchoring:
                 bad[e] = bad[f] = True
         changed = np.flatnonzero(np.any(poles != old, axis=1))
         new_chart = Chart(mesh, poles)
-        q, v, a = self._reexpress(chart, new_chart, q, v, a)
+        q, v, a = self.reexpress(chart, new_chart, q, v, a)
         return Reanchored(new_chart, q, v, a, changed)
 
     def _new_pole(self, e: int, poles: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -192,7 +192,8 @@ class Anchoring:
             p = axis - t[0] * (t[0] @ axis)
         return p / np.linalg.norm(p)
 
-    def _reexpress(self, old: Chart, new: Chart, q, v, a):
+    def reexpress(self, old: Chart, new: Chart, q: np.ndarray, v: np.ndarray | None = None,
+                  a: np.ndarray | None = None):
         """phi, phi', phi'' of the nodes whose home pole changed, in the new chart: phi by
         `conversion`; rates from the invariance of the physical roll rate phi' + w(p, a) . a'."""
         mesh = self.mesh
