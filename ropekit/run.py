@@ -113,6 +113,8 @@ def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: s
         "status": status,
         "message": message,
         "wall_seconds": wall_seconds,
+        "chart": scene.analysis.settings.chart,
+        "reanchors": trajectory.reanchors if done else 0,
     }
     if scene.analysis.kind == "dynamic":
         settings = scene.analysis.settings

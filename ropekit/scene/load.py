@@ -121,7 +121,7 @@ _CENTERLINES = {
 
 def _static(p: dict) -> StaticSettings:
     return StaticSettings(load_steps=p["load_steps"], max_iterations=p["max_iterations"],
-                          residual_tolerance=p["tolerance"], line_search=p["line_search"])
+                          residual_tolerance=p["tolerance"], line_search=p["line_search"], chart=p["chart"])
 
 
 def _dynamic(p: dict) -> DynamicSettings:
@@ -133,7 +133,7 @@ def _dynamic(p: dict) -> DynamicSettings:
         rho_inf=1.0 if p["rho_inf"] is None else p["rho_inf"], adaptive=p["adaptive"], start=p["start"],
         initial_velocity=_array(p["initial_velocity"]), dt_min=p["dt_min"], dt_max=p["dt_max"],
         target_iterations=p["target_iterations"], max_iterations=p["max_iterations"],
-        residual_tolerance=p["tolerance"], line_search=p["line_search"], static=static,
+        residual_tolerance=p["tolerance"], line_search=p["line_search"], chart=p["chart"], static=static,
     )
 
 

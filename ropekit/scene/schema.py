@@ -20,6 +20,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from ..fem.chart import CHARTS
 from ..model.model import DOF_NAMES
 from ..solvers.dynamic import INTEGRATORS, STARTS, DynamicSettings
 from ..solvers.static import StaticSettings
@@ -778,6 +779,11 @@ def _start_needs(values: dict, path: KeyPath) -> None:
         raise Invalid(path, "start = \"velocity\" needs 'initial_velocity'")
 
 
+_CHART = Field("chart", Choice(CHARTS), _STATIC_DEFAULTS.chart, "-",
+               '`"adaptive"`: every element has its own pole, re-anchored between steps so a rope may '
+               'point anywhere; `"euler321"`: the paper\'s fixed pole (the reference z axis), singular '
+               "where a deformed tangent becomes parallel to it.")
+
 _DYNAMIC = Table((
     Field("duration", POSITIVE, unit="s", doc="Simulated time, from t = 0."),
     Field("dt", POSITIVE, _DYNAMIC_DEFAULTS.dt, "s", "Initial time step (then adapted, with `adaptive`)."),
@@ -808,6 +814,7 @@ _DYNAMIC = Table((
           "Backtrack Newton steps that blow the residual up."),
     Field("load_steps", Integer(1, MAX_STEPS), None, "",
           f'Load steps of the static solve of `start = "static"` (default {_STATIC_DEFAULTS.load_steps}).'),
+    _CHART,
 ), doc="Motion over time: M q'' + C q' + F(q) = R, stepped by Newton at every step; frames are written "
        "at a fixed rate.", rules=(
     Rule("Frames: `duration * fps` must be at least 1 (and at most 1000000).", _frame_count),
@@ -827,9 +834,10 @@ _STATIC = Table((
           "Convergence: residual norm relative to the load scale."),
     Field("line_search", Boolean(), _STATIC_DEFAULTS.line_search, "-",
           "Backtrack Newton steps that blow the residual up."),
+    _CHART,
 ), doc="Static equilibrium by Newton's method with load stepping.", hints=tuple(
     (f.name, 'is a key of a dynamic analysis: add kind = "dynamic"')
-    for f in _DYNAMIC.fields if f.name not in ("load_steps", "max_iterations", "tolerance", "line_search")
+    for f in _DYNAMIC.fields if f.name not in ("load_steps", "max_iterations", "tolerance", "line_search", "chart")
 ))
 
 ANALYSIS = Tagged("kind", {"static": _STATIC, "dynamic": _DYNAMIC},
