@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from convergence import fitted_rate
 from dynamics_models import G, ROPE_LENGTH, ROPE_MATERIAL, ROPE_SECTION
 from rigid_states import sample_frames, sample_strains
 
@@ -130,3 +131,170 @@ def test_rope_hanging_along_the_pole_reaches_equilibrium():
     np.testing.assert_allclose(tip, [0.0, 0.0, -(ROPE_LENGTH + stretch)], atol=1e-3)
     with pytest.raises(rk.ConvergenceError):
         rk.solve_dynamic(model, rk.DynamicSettings(duration=6.0, fps=10, chart="euler321"))
+
+
+SQUARE = rk.rectangle(0.01, 0.01)
+ROLLUP_MATERIAL = rk.Material.from_moduli(1e7, poisson_ratio=0.3)
+
+
+def _rollup_expected(axis: str, s: np.ndarray):
+    """Closed forms of a cantilever along x (section axes x, y, z) under an end moment about
+    one section axis giving a full turn: about i1 it twists, phi = 2 pi s / L; about i2 or i3 it
+    rolls up into a circle of curvature 2 pi / L (pure bending: no axial force, no stretch)."""
+    th = 2.0 * np.pi * s / ROD_LENGTH
+    c, sn, o, z = np.cos(th), np.sin(th), np.ones_like(s), np.zeros_like(s)
+    k = 2.0 * np.pi / ROD_LENGTH
+    if axis == "i1":
+        return np.stack([s, z, z], 1), np.stack([np.stack([o, z, z], 1), np.stack([z, c, sn], 1),
+                                                 np.stack([z, -sn, c], 1)], 1)
+    if axis == "i2":  # about +y: x turns towards -z
+        return np.stack([sn / k, z, -(1 - c) / k], 1), np.stack([np.stack([c, z, -sn], 1), np.stack([z, o, z], 1),
+                                                                 np.stack([sn, z, c], 1)], 1)
+    return np.stack([sn / k, (1 - c) / k, z], 1), np.stack([np.stack([c, sn, z], 1), np.stack([-sn, c, z], 1),
+                                                            np.stack([z, z, o], 1)], 1)
+
+
+@pytest.mark.parametrize("axis", ["i1", "i2", "i3"])
+def test_rollup_to_a_full_circle_about_each_section_axis(axis):
+    """A cantilever (1 m, square 10 mm, E = 1e7 Pa, 20 elements) under a follower end moment
+    about one section axis that gives a full turn: M = 2 pi GJ / L about i1 twists it once;
+    M = 2 pi EI / L about i2 or i3 rolls it into a full circle. About i2 the tangent points along
+    the paper's pole (the reference z) twice, at s = L/4 and 3L/4 (nodes 5 and 15), where the
+    fixed chart has no frame: it fails there, the adaptive chart does not.
+
+    SOURCE: closed forms (_rollup_expected: constant twist rate, or constant curvature).
+    TOLERANCE: as for the roll-up about i3 in test_rollup.py: positions 1e-4 L and frames 1e-3
+    along the rod (4 points per element); the twist is exact in the linear phi (1e-9).
+    """
+    stiffness = {"i1": ROLLUP_MATERIAL.shear_modulus * SQUARE.torsion_constant,
+                 "i2": ROLLUP_MATERIAL.youngs_modulus * SQUARE.i2, "i3": ROLLUP_MATERIAL.youngs_modulus * SQUARE.i3}
+    moment = np.zeros(3)
+    moment["i1 i2 i3".split().index(axis)] = 2.0 * np.pi * stiffness[axis] / ROD_LENGTH
+
+    def solve(chart):
+        model = rk.Model([rk.Rod("r", rk.Line([0, 0, 0], [ROD_LENGTH, 0, 0], up=[0, 0, 1]), SQUARE, ROLLUP_MATERIAL, 20)],
+                         [rk.Clamp("r", "start")], [rk.PointMoment("r", "end", moment, follower=True)])
+        return rk.solve_static(model, rk.StaticSettings(load_steps=8, chart=chart))
+
+    result = solve("adaptive")
+    s = np.linspace(0.0, ROD_LENGTH, 81)
+    fields = result.sample("r", s)
+    r_exact, f_exact = _rollup_expected(axis, s)
+    err = np.abs(fields.positions - r_exact).max() / ROD_LENGTH
+    frame_err = np.abs(fields.frames - f_exact).max()
+    print(f"\nfull turn about {axis}: {result.reanchors} re-anchorings, position error {err:.2e} L, "
+          f"frame error {frame_err:.2e}")
+    bound = (1e-9, 1e-9) if axis == "i1" else (1e-4, 1e-3)
+    assert err < bound[0]
+    assert frame_err < bound[1]
+    if axis == "i2":
+        assert result.reanchors > 0
+        with pytest.raises(rk.ConvergenceError, match="degenerate frame|did not converge"):
+            solve("euler321")
+    else:
+        assert result.reanchors == 0
+
+
+def _blade(elements):
+    """The paper's titanium blade under gravity (test_blade_gravity.py)."""
+    section = rk.rectangle(0.0508, 0.00045)
+    titanium = rk.Material.from_moduli(127e9, poisson_ratio=0.36, density=4430.0)
+    rod = rk.Rod("r", rk.Line([0, 0, 0], [0.479, 0, 0], up=[0, 0, 1]), section, titanium, elements)
+    return rk.Model([rod], [rk.Clamp("r", "start")], gravity=[0.0, 0.0, -9.81]), 5
+
+
+def _elastica(elements):
+    """The tip-loaded cantilever of test_elastica.py at P L^2 / EI = 10 (tip turned by 77 degrees)."""
+    section = rk.rectangle(0.02, 0.01)
+    material = rk.Material.from_moduli(1e7, poisson_ratio=0.3)
+    rod = rk.Rod("r", rk.Line([0, 0, 0], [1.0, 0, 0], up=[0, 0, 1]), section, material, elements)
+    load = rk.PointForce("r", "end", [0.0, 0.0, -10.0 * material.youngs_modulus * section.i2])
+    return rk.Model([rod], [rk.Clamp("r", "start")], [load]), 5
+
+
+def _bend45(elements):
+    """Bathe & Bolourchi's 45-degree bend under an out-of-plane tip load (test_bend45.py)."""
+    arc = rk.Arc([0, 0, 0], [1, 0, 0], [0, 0, 1], 100.0, math.pi / 4)
+    rod = rk.Rod("r", arc, rk.rectangle(1.0, 1.0), rk.Material.from_moduli(1e7, poisson_ratio=0.0), elements)
+    return rk.Model([rod], [rk.Clamp("r", "start")], [rk.PointForce("r", "end", [0.0, 0.0, 600.0])]), 6
+
+
+@pytest.mark.parametrize("case", [_blade, _elastica, _bend45], ids=["blade", "elastica", "bend45"])
+def test_static_results_do_not_depend_on_the_chart(case):
+    """The blade, the elastica and the 45-degree bend with the paper's chart (regular for all
+    three) and with the adaptive chart, at 8, 16 and 32 elements.
+
+    SOURCE: the continuum solution does not depend on how frames are parametrized; where the
+    adaptive chart never re-anchors it is the paper's chart, so the discrete solutions are the
+    same numbers; where it re-anchors, the two are different discretizations of the same
+    problem and their difference must vanish with refinement.
+    TOLERANCE: identical tips (difference 0) without re-anchoring. With re-anchoring, either
+    the same to round-off (1e-12 L: the planar elastica, where every pole the chart picks gives
+    the same section axes, so the discretizations coincide), or a fitted rate of the tip
+    difference of at least 1.5 over 8..32 elements (measured 2.0 on the bend: the chart changes
+    only phi's interpolation inside re-anchored elements).
+    """
+    elements = [8, 16, 32]
+    differences, counts = [], []
+    for n in elements:
+        model, steps = case(n)
+        tips = {}
+        for chart in ("euler321", "adaptive"):
+            result = rk.solve_static(model, rk.StaticSettings(load_steps=steps, chart=chart))
+            tips[chart] = result.sample("r", [model.rods[0].length]).positions[0]
+            if chart == "adaptive":
+                counts.append(result.reanchors)
+        differences.append(float(np.linalg.norm(tips["adaptive"] - tips["euler321"]) / model.rods[0].length))
+    print(f"\n{case.__name__[1:]}: re-anchorings {counts}, |tip difference| / L {['%.2e' % d for d in differences]}")
+    if max(counts) == 0:
+        assert max(differences) == 0.0
+    elif max(differences) > 1e-12:
+        assert min(counts) > 0
+        rate = fitted_rate(elements, differences)
+        print(f"fitted rate of the difference {rate:.2f}")
+        assert rate >= 1.5
+
+
+def test_forced_reanchoring_keeps_node_frames_and_energy():
+    """The converged 45-degree bend (16, 32 and 64 elements, paper's chart) re-expressed in a
+    chart with a different pole in every element (all but the last then convert their end phi).
+
+    SOURCE: the node frames are the physical state, so they must not change. The strain energy
+    changes only because phi is interpolated linearly in a different chart inside each element:
+    the two interpolants differ by the linear interpolation error of the smooth angle between
+    the charts, O(h^2), so the energy change must vanish at second order with refinement.
+    TOLERANCE: node frames 1e-12 (round-off); the relative energy change falling at a fitted
+    order of at least 1.8 and within twice the energy's own discretization error, estimated by
+    |E_n - E_2n| / E (measured: 1.3 times at 16 and 32 elements).
+    """
+    from ropekit.fem.assembly import Assembler
+    from ropekit.fem.chart import Chart
+
+    elements = [16, 32, 64]
+    energies, changes = [], []
+    for n in elements:
+        model, steps = _bend45(n)
+        q = rk.solve_static(model, rk.StaticSettings(load_steps=steps, chart="euler321")).q[-1]
+        anchoring = Anchoring(model)
+        t = anchoring.tangents(q)[:, 1]
+        angle = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        raw = np.stack([np.cos(angle), np.sin(angle), np.ones(n)], axis=1)
+        poles = raw - 0.5 * t * np.sum(t * raw, axis=1)[:, None]  # tilted away from the tangents
+        old, new = model.mesh.reference_chart, Chart(model.mesh, poles)
+        q_new = anchoring.reexpress(old, new, q)[0]
+        s = model.rods[0].node_s
+        frames = [rk.Trajectory(model, [1.0], x[None], poles=c.poles[None]).sample("r", s).frames
+                  for x, c in ((q, old), (q_new, new))]
+        frame_change = np.abs(frames[1] - frames[0]).max()
+        assembler = Assembler(model.mesh)
+        energies.append(assembler.energy(q, old))
+        changes.append(abs(assembler.energy(q_new, new) - energies[-1]) / energies[-1])
+        print(f"\n{n} elements: {int(new.converts.sum())} converting elements, node frame change "
+              f"{frame_change:.1e}, energy {energies[-1]:.6f} J, relative change {changes[-1]:.2e}")
+        assert frame_change < 1e-12
+    rate = fitted_rate(elements, changes)
+    estimates = [abs(a - b) / b for a, b in zip(energies, energies[1:])]
+    print(f"energy change order {rate:.2f}; the energy's discretization error |E_n - E_2n| / E: "
+          f"{['%.2e' % e for e in estimates]}")
+    assert rate >= 1.8
+    assert all(c < 2.0 * e for c, e in zip(changes, estimates))
