@@ -12,16 +12,18 @@ a nonlinear function of the node's tangent a whose first and second derivatives 
 element's force and tangent exactly (element.py). Inside every element phi is linear in the
 element's own chart, as in the paper, so the discretization is the paper's whatever the poles.
 
-Between steps an element whose tangent has come within 45 degrees of its pole is re-anchored:
-it takes a neighbour's pole when that one is good for it (fewer conversions), and otherwise its
-old pole with the start node's tangent removed (which leaves the start node's î2, hence its phi,
-unchanged). The phi of the re-anchored home nodes, their rates and accelerations are re-expressed
-so that the node frames and angular velocities do not change; inside the element only the
-interpolation changes, by a discretization-sized amount. A chart is immutable.
+Between steps an element whose tangent has come within 45 degrees of its pole, or whose start
+node's conversion in the element before it nears the branch cut at pi, is re-anchored: it takes
+the pole of the element before it made normal to its own middle tangent (so poles stay close
+along the rod and conversions small), or another direction far from its tangents. The phi of
+the re-anchored home nodes, their rates and accelerations are re-expressed so that the node
+frames and angular velocities do not change; inside the element only the interpolation changes,
+by a discretization-sized amount. A chart is immutable.
 """
 
 from __future__ import annotations
 
+import heapq
 from typing import NamedTuple
 
 import numpy as np
@@ -35,12 +37,13 @@ CHARTS = ("adaptive", "euler321")
 fixed pole iz (reference components) everywhere, which fails where a tangent becomes parallel
 to it."""
 
-REANCHOR_COSINE = float(np.cos(np.radians(45.0)))
+REANCHOR_COSINE = 0.866
 """An element is re-anchored when |cos| of the angle between a tangent in it and its pole
 exceeds this."""
 
-ADOPT_COSINE = 0.5
-"""A neighbour's pole is adopted when every tangent of the element is more than 60 degrees from it."""
+CONVERSION_LIMIT = 0.5 * np.pi
+"""An element whose end phi conversion exceeds this [rad] re-anchors the element after it: the
+conversion's branch cut is at pi, and a step must not carry it across."""
 
 
 class Chart:
@@ -56,7 +59,7 @@ class Chart:
         self.converts = np.any(self.end_poles != poles, axis=1)
         self.node_poles = poles[mesh.node_home]
         self.key = hash(poles.tobytes())
-        self.arrays = (poles, self.end_poles, self.converts, mesh.end_tangent)
+        self.arrays = (poles, self.end_poles, self.converts, mesh.end_tangent, mesh.end_offset)
         """What the element kernels take (element.element_forces)."""
 
     def at(self, element: np.ndarray, xi: np.ndarray | None = None) -> np.ndarray:
@@ -165,32 +168,63 @@ class Anchoring:
         def worst(poles: np.ndarray) -> np.ndarray:
             return np.abs(np.einsum("epi,ei->ep", t, poles)).max(axis=1)
 
-        bad = (worst(old) > cosine) & ~self.frozen
+        bad = worst(old) > cosine
+        bad[mesh.end_home[np.abs(chart.end_conversions(mesh, q)) > CONVERSION_LIMIT]] = True
+        bad &= ~self.frozen
         if not np.any(bad):
             return Reanchored(chart, q, v, a, np.flatnonzero(bad))
         poles = old.copy()
-        for e in np.flatnonzero(bad):
+        # along each rod in order, so each new pole is transported from the (new) one before it
+        queue = [int(e) for e in np.flatnonzero(bad)]
+        heapq.heapify(queue)
+        done = set()
+        while queue:
+            e = heapq.heappop(queue)
+            if e in done:
+                continue
+            done.add(e)
             poles[e] = self._new_pole(e, poles, t[e])
+            f = int(mesh.end_home[e])
+            if f > e and not self.frozen[f] and f not in done:
+                a_end = t[e, 2:3]
+                if abs(conversion(a_end, poles[f][None], poles[e][None])[0]) > CONVERSION_LIMIT:
+                    heapq.heappush(queue, f)
         for e, f in self.ties:
-            if bad[e] or bad[f]:
+            if e in done or f in done:
                 poles[f] = poles[e]
-                bad[e] = bad[f] = True
         changed = np.flatnonzero(np.any(poles != old, axis=1))
         new_chart = Chart(mesh, poles)
         q, v, a = self.reexpress(chart, new_chart, q, v, a)
         return Reanchored(new_chart, q, v, a, changed)
 
     def _new_pole(self, e: int, poles: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """A neighbour's pole if it is far from every tangent of element e, else e's pole with
-        the start tangent t[0] removed (the reference axis most normal to it if that is lost)."""
-        for f in (self._previous[e], self.mesh.end_home[e]):
-            if f >= 0 and f != e and np.abs(t @ poles[f]).max() < ADOPT_COSINE:
-                return poles[f].copy()
-        p = poles[e] - t[0] * (t[0] @ poles[e])
-        if np.linalg.norm(p) < 0.3:
-            axis = np.eye(3)[np.argmin(np.abs(t[0]))]
-            p = axis - t[0] * (t[0] @ axis)
-        return p / np.linalg.norm(p)
+        """A pole far from the tangents t (3, 3) of element e, close to its neighbour's.
+
+        Candidates, in order of preference: the pole of the element before e, then e's own, each
+        with the middle tangent removed (a pole normal to the tangent changes the section axes
+        least, and one close to the neighbour's keeps the conversion between them small); the
+        normal of the plane of e's end tangents (when e bends); the reference axis most normal
+        to the middle tangent. The first one that keeps every tangent beyond 60 degrees wins,
+        else the one that keeps them farthest.
+        """
+        previous = self._previous[e]
+        mid = t[1]
+        candidates = [ref - mid * (mid @ ref) for ref in ((poles[previous],) if previous >= 0 else ()) + (poles[e],)]
+        candidates.append(np.cross(t[0], t[2]))
+        axis = np.eye(3)[np.argmin(np.abs(mid))]
+        candidates.append(axis - mid * (mid @ axis))
+        best, best_worst = None, np.inf
+        for p in candidates:
+            size = np.linalg.norm(p)
+            if size < 0.3:
+                continue
+            p = p / size
+            worst = float(np.abs(t @ p).max())
+            if worst < 0.5:
+                return p
+            if worst < best_worst:
+                best, best_worst = p, worst
+        return best
 
     def reexpress(self, old: Chart, new: Chart, q: np.ndarray, v: np.ndarray | None = None,
                   a: np.ndarray | None = None):

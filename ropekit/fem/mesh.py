@@ -95,6 +95,24 @@ class Mesh:
         self.end_home = self.node_home[self.connectivity[:, 1]]  # (E,) home of each element's end node
         ends = self.points(np.arange(n_elems), np.ones(n_elems))
         self.end_tangent = np.ascontiguousarray(ends.G[:, 0:3])  # (E, 3, 14): a = end_tangent q_e + e1
+        # twist closed into rings: the closing element reads its end phi 2 pi turns higher
+        self.end_offset = np.zeros(n_elems)
+        for i, rod in enumerate(model.rods):
+            if rod.closed:
+                self.end_offset[self.element_offset[i + 1] - 1] = 2.0 * np.pi * rod.twist_turns
+
+    @cached_property
+    def rest_state(self) -> np.ndarray:
+        """q (ndof,) of the reference shape at rest: zero, except that a ring with twist_turns
+        carries its turns spread evenly, phi = 2 pi turns s / L (a planar ring twisted
+        uniformly is in equilibrium, so statics and dynamics start there)."""
+        q = np.zeros(self.dof_count)
+        for i, rod in enumerate(self.model.rods):
+            if rod.twist_turns:
+                nodes = self.node_offset[i] + np.arange(rod.node_count)
+                q[7 * nodes + 6] = 2.0 * np.pi * rod.twist_turns * rod.node_s / rod.length
+        q.setflags(write=False)
+        return q
 
     @cached_property
     def reference_chart(self):

@@ -15,19 +15,29 @@ from .section import Section
 
 @dataclass(frozen=True, eq=False)
 class Rod:
-    """One rod of `elements` equal elements along its centerline (closed centerlines make rings)."""
+    """One rod of `elements` equal elements along its centerline (closed centerlines make rings).
+
+    `twist_turns` (closed rods only): whole turns of twist closed into the ring, its linking
+    number relative to the reference frames; the closing element adds 2 pi twist_turns to the
+    roll it reads at its end (the ring's phi goes once around by that much)."""
 
     name: str
     centerline: Centerline
     section: Section
     material: Material
     elements: int
+    twist_turns: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.elements, (int, np.integer)) or isinstance(self.elements, bool) or self.elements < 1:
             raise ModelError(f"rod {self.name!r}: elements must be a positive integer, got {self.elements!r}")
         if self.closed and self.elements < 3:
             raise ModelError(f"rod {self.name!r}: a closed rod needs at least 3 elements, got {self.elements}")
+        if not isinstance(self.twist_turns, (int, np.integer)) or isinstance(self.twist_turns, bool):
+            raise ModelError(f"rod {self.name!r}: twist_turns must be a whole number, got {self.twist_turns!r}")
+        if self.twist_turns and not self.closed:
+            raise ModelError(f"rod {self.name!r}: twist_turns needs a closed centerline (an open rod is "
+                             "twisted through its supports)")
 
     @property
     def length(self) -> float:

@@ -226,13 +226,15 @@ class _Builder:
                 raise ModelError("the centerline cannot be evaluated (coordinates out of range)")
         if centerline.closed and r["elements"] < 3:
             self.fail(path + ("elements",), f"a closed rod needs at least 3 elements, got {r['elements']}")
+        if r["twist_turns"] and not centerline.closed:
+            self.fail(path + ("twist_turns",), "needs a closed centerline (twist an open rod through its supports)")
         material = materials[r["material"]]
         stiffness = [material.youngs_modulus * section.area, material.shear_modulus * section.torsion_constant,
                      material.youngs_modulus * section.i2, material.density * section.area]
         if not all(math.isfinite(x) for x in stiffness) or not all(x > 0 for x in stiffness[:3]):
             self.fail(path, "the stiffness (E A, G J, E I) or the mass per length is out of range")
         with self.at(path):
-            return Rod(key, centerline, section, material, r["elements"])
+            return Rod(key, centerline, section, material, r["elements"], r["twist_turns"])
 
     def rod_named(self, name: str, path: KeyPath) -> Rod:
         if name not in self.rods:

@@ -672,6 +672,9 @@ ROD = Table((
     Field("elements", Integer(1, MAX_ELEMENTS), unit="", doc="Number of equal elements."),
     Field("section", SECTION, unit="", doc="Cross section (see below)."),
     Field("centerline", CENTERLINE, unit="", doc="Reference centerline (see below)."),
+    Field("twist_turns", Integer(-10_000, 10_000), 0, "",
+          "Closed rods only: whole turns of twist closed into the ring (its linking number relative "
+          "to the reference frames)."),
 ), doc="One rod: centerline, section, material and mesh.")
 
 _FIX_VALUES = Table(tuple(

@@ -261,28 +261,33 @@ class DynamicSolver:
             q, chart = rest.q[-1], rest.chart(-1)
         else:
             chart = self.model.mesh.reference_chart
-            q = reduce(self.model, 1.0, 0.0, chart=chart).particular
-        vp, ap = self.model.constraint_system.consistent_rates(q, np.zeros(n), np.zeros(n), 0.0, chart)
-        red = reduce(self.model, 1.0, 0.0, near=q, chart=chart)
-        system = linear.ReducedSystem(red.basis, self.model.mesh.element_dofs)
-        v = vp.copy()
+            red = reduce(self.model, 1.0, 0.0, chart=chart)
+            rest = self.model.mesh.rest_state - red.particular
+            q = red.particular + red.basis @ (red.basis.T @ rest)
+        v = np.zeros(n)
         if s.start == "velocity":
-            v_nodes = np.zeros(n)
             mesh = self.model.mesh
             for i, rod in enumerate(self.model.rods):
                 frames = rod.centerline.evaluate(rod.node_s).frames
                 dofs = np.array([mesh.node_dofs(i, j) for j in range(rod.node_count)])
-                v_nodes[dofs[:, 0:3]] = frames @ np.asarray(s.initial_velocity, dtype=float)
-            v = vp + system.expand(system.project(v_nodes - vp))
+                v[dofs[:, 0:3]] = frames @ np.asarray(s.initial_velocity, dtype=float)
+        return self.balanced_state(q, v, 0.0, chart)
+
+    def balanced_state(self, q: np.ndarray, v: np.ndarray, t: float, chart: Chart) -> State:
+        """The state at (q, v, t) in `chart` whose acceleration satisfies the balance on the
+        free unknowns, with the supports' own velocities and accelerations on the constrained
+        ones (a consistent initial acceleration)."""
+        n = self.model.mesh.dof_count
+        vp, ap = self.model.constraint_system.consistent_rates(q, np.zeros(n), np.zeros(n), t, chart)
+        red = reduce(self.model, 1.0, t, near=q, chart=chart)
+        system = linear.ReducedSystem(red.basis, self.model.mesh.element_dofs)
+        v = vp + system.expand(system.project(v - vp))
         damping = self.damping_matrix(q, chart)
-        rhs = -(self.problem.residual(q, 1.0, chart) + self.mass @ ap)
+        force = self.problem.residual(q, 1.0, chart)
         if damping is not None:
-            rhs -= damping @ v
-        a = ap + system.expand(system.solve(self.mass, system.project(rhs)))
-        reaction = self.problem.residual(q, 1.0, chart) + self.mass @ a
-        if damping is not None:
-            reaction += damping @ v
-        return State(q, v, a, 0.0, chart, reaction)
+            force = force + damping @ v
+        a = ap + system.expand(system.solve(self.mass, system.project(-(force + self.mass @ ap))))
+        return State(q, v, a, t, chart, force + self.mass @ a)
 
     # ---------------------------------------------------------------- the run
     def run(self, progress=None, on_step=None) -> Trajectory:

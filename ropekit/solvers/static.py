@@ -103,7 +103,7 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
     settings = settings or StaticSettings()
     start = time.perf_counter()
     problem = StaticProblem(model)
-    q = np.zeros(model.mesh.dof_count)
+    q = model.mesh.rest_state.copy()
     chart = model.mesh.reference_chart
     anchoring = Anchoring(model) if settings.chart == "adaptive" else None
     lams, states, charts = [0.0], [q.copy()], [chart]

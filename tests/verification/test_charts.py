@@ -59,14 +59,20 @@ def test_rigid_rotation_through_every_orientation(axis, nears_pole):
     assert (reanchors > 0) == nears_pole
 
 
+SWING_SETTINGS = dict(duration=3.0, fps=30, dt=1.0 / 120.0, adaptive=False)
+"""Fixed steps, so that runs that differ only in the chart take the same steps (with adaptive
+steps, round-off differences pick different step sequences in this whipping motion and the
+energy drift then scatters by tens of percent between physically identical runs)."""
+
+
 def _swing(direction, gravity, up, chart="adaptive"):
     """The soft rope of test_dynamics_energy (1 m, 10 mm, 10 elements) pinned at the origin along
-    `direction`, released at rest under gravity G * `gravity`, 3 s with the default adaptive steps.
+    `direction`, released at rest under gravity G * `gravity`, 3 s of Newmark at 1/120 s.
     Returns the energy drift relative to m g L / 2 and the trajectory."""
     line = rk.Line([0, 0, 0], ROPE_LENGTH * np.asarray(direction, dtype=float), up=up)
     model = rk.Model([rk.Rod("rope", line, ROPE_SECTION, ROPE_MATERIAL, 10)], [rk.Pin("rope", "start")],
                      gravity=G * np.asarray(gravity, dtype=float))
-    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=3.0, fps=30, chart=chart))
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(**SWING_SETTINGS, chart=chart))
     total = sum(traj.series[f"energy/{k}"] for k in ("kinetic", "strain", "gravity"))
     released = ROPE_MATERIAL.density * ROPE_SECTION.area * ROPE_LENGTH * G * ROPE_LENGTH / 2.0
     return float(np.abs(total - total[0]).max() / released), traj
@@ -94,19 +100,37 @@ def test_rope_swings_through_the_vertical_in_every_orientation(direction, gravit
     in the plane of the paper's pole and the tangent points along it as the rope passes the
     vertical: every run re-anchors.
 
-    SOURCE: conservation of energy (no damping; the pin does no work).
-    TOLERANCE: the run completes; the largest energy drift stays within 1.25 times that of the
-    same swing run where the chart never switches (the unswitched_drift fixture; measured 1.27e-3
-    of m g L / 2, and 1.16e-3 with the switches). The margin allows for the different step
-    sequences that adaptive stepping picks in the two runs; a re-anchoring that changed the
-    energy by more than discretization error would show up as a jump far above it.
+    SOURCE: conservation of energy (no damping; the pin does no work), and symmetry: a circular
+    rope swinging in a plane is the same whichever way its section axes point, so its energy
+    history must be that of the swing whose chart never switches (unswitched_drift).
+    TOLERANCE: the run completes, and the largest energy drift (measured 9.5e-4 of m g L / 2)
+    equals the unswitched run's to 1e-9 relative: in a planar swing every pole the chart picks
+    gives the same section axes, so any difference would be an error of the re-anchoring.
     """
     drift, traj = _swing(direction, gravity, up=-gravity)
     print(f"\nrope {direction}, gravity {gravity}: {traj.reanchors} re-anchorings, {len(traj.steps)} steps, "
-          f"{traj.failed_steps} failed, energy drift {drift:.2e} (unswitched {unswitched_drift:.2e})")
+          f"{traj.failed_steps} failed, energy drift {drift:.3e} (unswitched {unswitched_drift:.3e})")
     assert traj.status == "completed"
     assert traj.reanchors > 0
-    assert drift <= 1.25 * unswitched_drift
+    assert abs(drift - unswitched_drift) <= 1e-9 * unswitched_drift
+
+
+def test_rope_swinging_in_3d_past_the_pole_keeps_its_energy():
+    """The same rope released under gravity tilted out of the pole's plane, g ~ (0.15, 0.3, -1),
+    with up = z: the swing is three-dimensional, the tangent passes near the pole, and the
+    re-anchored elements convert their end phi (their poles differ from their neighbours').
+
+    SOURCE: conservation of energy, against the same swing in the paper's chart (regular here,
+    as the tangent passes near but not through the pole: the same physics, another
+    discretization of the roll).
+    TOLERANCE: the energy drift within 1.05 times the paper chart's (measured 0.99 times).
+    """
+    gravity = np.array([0.15, 0.3, -1.0]) / np.linalg.norm([0.15, 0.3, -1.0])
+    drift, traj = _swing([1, 0, 0], gravity, up=[0, 0, 1])
+    paper, _ = _swing([1, 0, 0], gravity, up=[0, 0, 1], chart="euler321")
+    print(f"\n3D swing: {traj.reanchors} re-anchorings, energy drift {drift:.3e}, paper's chart {paper:.3e}")
+    assert traj.status == "completed" and traj.reanchors > 0
+    assert drift <= 1.05 * paper
 
 
 def test_rope_hanging_along_the_pole_reaches_equilibrium():
