@@ -32,3 +32,21 @@ class ConvergenceError(RopekitError, RuntimeError):
     def __init__(self, message: str, result=None):
         super().__init__(message)
         self.result = result
+
+
+class BakeError(ModelError):
+    """Bake options or geometry that cannot be baked: an unknown option value, a rod that is not
+    in the model, non-finite positions."""
+
+
+class UsdError(ModelError):
+    """A USD file or prim that cannot be read as asked; `field` names the input at fault
+    ("file", "prim", "curve" or "time") so a scene loader can point at its key."""
+
+    def __init__(self, reason: str, *, field: str = "file"):
+        super().__init__(reason)
+        self.field = field
+
+
+class ResultError(ModelError):
+    """A run folder that cannot be read back: a missing or damaged result.npz or scene.json."""
