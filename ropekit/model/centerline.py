@@ -212,7 +212,7 @@ class Curve(Centerline):
     is_closed: bool = False
 
     def __post_init__(self) -> None:
-        from scipy.interpolate import CubicHermiteSpline, CubicSpline
+        from scipy.interpolate import CubicSpline
 
         pts = np.asarray(self.points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
@@ -226,6 +226,13 @@ class Curve(Centerline):
             raise ModelError("a closed curve needs at least three distinct points")
         t = np.concatenate([[0.0], np.cumsum(chords)])
         spline = CubicSpline(t, pts, bc_type="periodic" if self.is_closed else "not-a-knot")
+        self._parametrize(spline, t, pts)
+
+    def _parametrize(self, spline, t: np.ndarray, pts: np.ndarray) -> None:
+        """Take `spline`(t, nu), piecewise cubic with breakpoints t, as the curve: its arc-length
+        parametrization, its length, and the check of `up` against its tangent."""
+        from scipy.interpolate import CubicHermiteSpline
+
         # arc length s(t) by 8-point Gauss on 32 sub-intervals per segment
         sub = np.linspace(t[0], t[-1], 32 * (len(t) - 1) + 1)
         xg, wg = np.polynomial.legendre.leggauss(8)

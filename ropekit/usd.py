@@ -1,0 +1,422 @@
+"""USD: baked rods written as a time-sampled stage, and curves read back as centerlines.
+
+The one module that imports pxr (usd-core), lazily: `import ropekit` does not load it.
+
+Stage layout (see docs/bake.md):
+
+    /World                          Xform, the default prim
+      /World/<rod>                  Xform, one per rod
+        curve                       BasisCurves: cubic Bezier (or linear) centerline over time
+        skinned                     SkelRoot
+          skeleton                  Skeleton: a root joint and the rod's joints
+          animation                 SkelAnimation: joint translations, rotations, scales over time
+          tube                      Mesh: the rest tube, bound to the skeleton
+        tube                        Mesh: the tube with time-sampled points (point cache option)
+      /World/Looks/<rod>            Material: UsdPreviewSurface
+      /World/colliders/<name>       Mesh: static collider geometry (write_static_mesh)
+
+Arrays go to USD through Vt.*Array.FromNumpy, never point by point.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import uuid
+from typing import NamedTuple
+
+import numpy as np
+
+from .bake.options import STAGE_FORMATS, BakeOptions
+from .bake.rods import BakedRod
+from .bake.sampling import bezier_points
+from .bake.skin import continuous, joint_scales, matrices, quaternions
+from .bake.space import Space
+from .bake.texture import png_bytes, stripe_image
+from .bake.timing import Timing
+from .bake.tube import sweep
+from .errors import BakeError, ModelError, UsdError
+
+WORLD = "/World"
+LOOKS = "/World/Looks"
+COLLIDERS = "/World/colliders"
+
+
+def _pxr():
+    """The pxr modules, imported on first use."""
+    try:
+        from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+    except ImportError as exc:
+        raise BakeError("USD output needs usd-core: pip install usd-core") from exc
+    return Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+
+
+def prim_names(names: list[str]) -> dict[str, str]:
+    """A valid, unique USD prim name for each rod name ('-' and other characters become '_';
+    a clash gets a numeric suffix), in the order given."""
+    Tf = _pxr()[2]
+    out, used = {}, {"Looks", "colliders"}
+    for name in names:
+        base = Tf.MakeValidIdentifier(name)
+        candidate, k = base, 1
+        while candidate in used:
+            candidate, k = f"{base}_{k}", k + 1
+        used.add(candidate)
+        out[name] = candidate
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, options: BakeOptions,
+                colliders: dict | None = None) -> None:
+    """Write the baked `rods` to a new stage at `path` (.usda, .usdc or .usdz, by extension),
+    with optional static `colliders` (name -> trimesh.Trimesh, metres, Z up). The file appears
+    complete or not at all: it is written to a temporary name in the target folder, then renamed."""
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    if ext not in STAGE_FORMATS:
+        raise BakeError(f"{path}: USD files must end in .usda, .usdc or .usdz, got "
+                        f"{('.' + ext) if ext else 'no extension'!r}")
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    folder = os.path.dirname(os.path.abspath(path))
+    stem = os.path.splitext(os.path.basename(path))[0]
+    texture = f"{stem}_stripes.png" if options.stripes else None
+    stage = _build(rods, timing, options, texture, colliders or {})
+    work = tempfile.mkdtemp(dir=folder, prefix=f".tmp-{stem}-")
+    try:
+        layer_ext = "usdc" if ext == "usdz" else ext
+        layer = os.path.join(work, f"{stem}.{layer_ext}")
+        if not stage.GetRootLayer().Export(layer):
+            raise BakeError(f"{path}: usd-core could not write the stage")
+        moves = [(layer, path)]
+        if texture:
+            with open(os.path.join(work, texture), "wb") as fh:
+                fh.write(png_bytes(stripe_image()))
+            moves.insert(0, (os.path.join(work, texture), os.path.join(folder, texture)))
+        if ext == "usdz":
+            package = os.path.join(work, f"{stem}.usdz")
+            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(layer), package):
+                raise BakeError(f"{path}: usd-core could not write the usdz package")
+            moves = [(package, path)]
+        for src, dst in moves:
+            os.chmod(src, 0o666 & ~_umask())
+            os.replace(src, dst)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict):
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    space = options.space
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if space.up_axis == "Y" else UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, space.meters_per_unit)
+    stage.SetTimeCodesPerSecond(timing.per_second)
+    stage.SetFramesPerSecond(timing.per_second)
+    stage.SetStartTimeCode(float(timing.codes[0]))
+    stage.SetEndTimeCode(float(timing.codes[-1]))
+    world = UsdGeom.Xform.Define(stage, WORLD)
+    stage.SetDefaultPrim(world.GetPrim())
+    names = prim_names([r.name for r in rods])
+    codes = [Usd.TimeCode(float(c)) for c in timing.codes]
+    for rod in rods:
+        prim = Sdf.Path(WORLD).AppendChild(names[rod.name])
+        xform = UsdGeom.Xform.Define(stage, prim)
+        xform.GetPrim().SetCustomDataByKey("ropekit:rod", rod.name)
+        material = _material(stage, Sdf.Path(LOOKS).AppendChild(names[rod.name]), options, texture)
+        bound = []
+        if options.curves != "none":
+            bound.append(_curves(stage, prim.AppendChild("curve"), rod, codes, options))
+        if rod.skin is not None:
+            bound.append(_skinned(stage, prim.AppendChild("skinned"), rod, codes, options))
+        if options.mesh:
+            bound.append(_point_cache(stage, prim.AppendChild("tube"), rod, codes, options))
+        for gprim in bound:
+            UsdShade.MaterialBindingAPI.Apply(gprim.GetPrim()).Bind(material)
+            gprim.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(*options.color)]))
+    for name, mesh in colliders.items():
+        write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(Tf.MakeValidIdentifier(name)), mesh, space)
+    return stage
+
+
+def _f3(values: np.ndarray):
+    Vt = _pxr()[8]
+    return Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(values, dtype=np.float32))
+
+
+def _floats(values: np.ndarray):
+    Vt = _pxr()[8]
+    return Vt.FloatArray.FromNumpy(np.ascontiguousarray(values, dtype=np.float32))
+
+
+def _extent(points: np.ndarray, pad: float = 0.0):
+    Vt = _pxr()[8]
+    box = np.stack([points.min(axis=0) - pad, points.max(axis=0) + pad])
+    return Vt.Vec3fArray.FromNumpy(box.astype(np.float32))
+
+
+def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
+    """The centerline as BasisCurves: Bezier control points from the samples and r' (exact for
+    straight references), or the samples as a polyline; normals i2, widths, strain and twist."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    space, samples = options.space, rod.samples
+    curves = UsdGeom.BasisCurves.Define(stage, path)
+    bezier = options.curves == "bezier"
+    curves.CreateTypeAttr(UsdGeom.Tokens.cubic if bezier else UsdGeom.Tokens.linear)
+    curves.CreateBasisAttr(UsdGeom.Tokens.bezier)
+    curves.CreateWrapAttr(UsdGeom.Tokens.periodic if samples.closed else UsdGeom.Tokens.nonperiodic)
+    points = bezier_points(samples) if bezier else samples.positions
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray([points.shape[1]]))
+    # widths and normals per sample ("varying": one per segment end, the samples themselves)
+    width = space.lengths(rod.section.height)  # the ribbon lies across i2, so its width is along i3
+    widths = np.full(len(samples.s), width)
+    points_attr, widths_attr = curves.CreatePointsAttr(), curves.CreateWidthsAttr()
+    normals_attr, extent_attr = curves.CreateNormalsAttr(), curves.CreateExtentAttr()
+    curves.SetWidthsInterpolation(UsdGeom.Tokens.varying)
+    curves.SetNormalsInterpolation(UsdGeom.Tokens.varying)
+    primvars = UsdGeom.PrimvarsAPI(curves)
+    strain = primvars.CreatePrimvar("strain", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.varying)
+    twist = primvars.CreatePrimvar("twist", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.varying)
+    strain.GetAttr().SetDocumentation("axial strain e = |r'| - 1 [-] at the samples")
+    twist.GetAttr().SetDocumentation("twist rho1 - k1 [rad per metre of reference length] at the samples")
+    for t, code in enumerate(codes):
+        p = space.points(points[t])
+        points_attr.Set(_f3(p), code)
+        widths_attr.Set(_floats(widths), code)
+        normals_attr.Set(_f3(space.vectors(samples.frames[t, :, 1])), code)
+        extent_attr.Set(_extent(p, 0.5 * width), code)
+        strain.Set(_floats(samples.strains[t, :, 0]), code)
+        twist.Set(_floats(samples.strains[t, :, 1]), code)
+    return curves
+
+
+def _tube_mesh(stage, path, rod: BakedRod, space: Space, points: np.ndarray, normals: np.ndarray):
+    """A Mesh prim with the tube's topology, UVs and the given points and normals (unsampled)."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)  # a polygonal tube with its own normals
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(rod.tube.face_counts))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(rod.tube.face_indices))
+    mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex)
+    st.Set(Vt.Vec2fArray.FromNumpy(rod.tube.uv.astype(np.float32)))
+    if points is not None:
+        mesh.CreatePointsAttr(_f3(points))
+        mesh.CreateNormalsAttr(_f3(normals))
+        mesh.CreateExtentAttr(_extent(points))
+    return mesh
+
+
+def _skinned(stage, path, rod: BakedRod, codes, options: BakeOptions):
+    """SkelRoot with the skeleton, its animation and the rest tube bound to it."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    space, samples, skin = options.space, rod.samples, rod.skin
+    root = UsdSkel.Root.Define(stage, path)
+    skeleton = UsdSkel.Skeleton.Define(stage, path.AppendChild("skeleton"))
+    animation = UsdSkel.Animation.Define(stage, path.AppendChild("animation"))
+    joints = Vt.TokenArray(list(skin.joints))
+    js = skin.joint_sample
+    rest = matrices(space.points(rod.rest_positions[js]), space.frames(rod.rest_frames[js]))
+    rest = np.concatenate([np.eye(4)[None], rest])  # the root joint sits at the origin
+    skeleton.CreateJointsAttr(joints)
+    skeleton.CreateBindTransformsAttr(Vt.Matrix4dArray.FromNumpy(rest))
+    skeleton.CreateRestTransformsAttr(Vt.Matrix4dArray.FromNumpy(rest))
+    UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([animation.GetPath()])
+
+    animation.CreateJointsAttr(joints)
+    count = len(codes)
+    translations = np.zeros((count, len(js) + 1, 3))
+    translations[:, 1:] = space.points(samples.positions[:, js])
+    rotations = np.zeros((count, len(js) + 1, 4))
+    rotations[..., 3] = 1.0
+    rotations[:, 1:] = continuous(quaternions(space.frames(samples.frames[:, js])))
+    scales = np.ones((count, len(js) + 1, 3))
+    scales[:, 1:] = joint_scales(samples.strains[:, js])
+    t_attr, r_attr, s_attr = (animation.CreateTranslationsAttr(), animation.CreateRotationsAttr(),
+                              animation.CreateScalesAttr())
+    extent_attr = root.CreateExtentAttr()  # bounds the skinned tube: the samples padded by the radius
+    pad = space.lengths(rod.section.radius)
+    for t, code in enumerate(codes):
+        t_attr.Set(_f3(translations[t]), code)
+        r_attr.Set(Vt.QuatfArray.FromNumpy(rotations[t].astype(np.float32)), code)
+        s_attr.Set(Vt.Vec3hArray.FromNumpy(scales[t].astype(np.float16)), code)
+        extent_attr.Set(_extent(space.points(samples.positions[t]), pad), code)
+
+    rest_points, rest_normals = sweep(rod.tube, rod.rest_positions, rod.rest_frames)
+    mesh = _tube_mesh(stage, path.AppendChild("tube"), rod, space, space.points(rest_points),
+                      space.vectors(rest_normals))
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+    binding.CreateJointIndicesPrimvar(False, 2).Set(Vt.IntArray.FromNumpy(skin.indices.ravel()))
+    binding.CreateJointWeightsPrimvar(False, 2).Set(Vt.FloatArray.FromNumpy(skin.weights.ravel()))
+    binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
+    return mesh
+
+
+def _point_cache(stage, path, rod: BakedRod, codes, options: BakeOptions):
+    """The swept tube as a plain Mesh with time-sampled points, normals and extent."""
+    space, samples = options.space, rod.samples
+    mesh = _tube_mesh(stage, path, rod, space, None, None)
+    points_attr, normals_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateNormalsAttr(), mesh.CreateExtentAttr()
+    for t, code in enumerate(codes):
+        points, normals = sweep(rod.tube, samples.positions[t], samples.frames[t])
+        points = space.points(points)
+        points_attr.Set(_f3(points), code)
+        normals_attr.Set(_f3(space.vectors(normals)), code)
+        extent_attr.Set(_extent(points), code)
+    return mesh
+
+
+def _material(stage, path, options: BakeOptions, texture: str | None):
+    """A UsdPreviewSurface of the options' colour and roughness; with a texture, the stripe
+    image times the colour, read through the `st` primvar."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    UsdGeom.Scope.Define(stage, path.GetParentPath())
+    material = UsdShade.Material.Define(stage, path)
+    surface = UsdShade.Shader.Define(stage, path.AppendChild("surface"))
+    surface.CreateIdAttr("UsdPreviewSurface")
+    surface.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(options.roughness))
+    surface.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+    color = surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+    if texture is None:
+        color.Set(Gf.Vec3f(*options.color))
+    else:
+        reader = UsdShade.Shader.Define(stage, path.AppendChild("st"))
+        reader.CreateIdAttr("UsdPrimvarReader_float2")
+        reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("st")
+        image = UsdShade.Shader.Define(stage, path.AppendChild("stripes"))
+        image.CreateIdAttr("UsdUVTexture")
+        image.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath(f"./{texture}"))
+        image.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.ConnectableAPI(), "result")
+        image.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("repeat")
+        image.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("repeat")
+        image.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("sRGB")
+        image.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*options.color, 1.0))
+        color.ConnectToSource(image.ConnectableAPI(), "rgb")
+        image.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    material.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
+    return material
+
+
+def write_static_mesh(stage, path, mesh, space: Space = Space()):
+    """A static Mesh prim at `path` from a triangle mesh (anything with `vertices` (V, 3) [m]
+    and `faces` (F, 3), such as a trimesh.Trimesh), in the stage's `space`. The hook for
+    colliders: they are written as plain meshes."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=np.int32)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise BakeError(f"{path}: a static mesh needs vertices (V, 3) and triangles (F, 3)")
+    if not np.all(np.isfinite(vertices)) or (faces.size and (faces.min() < 0 or faces.max() >= len(vertices))):
+        raise BakeError(f"{path}: the mesh has non-finite vertices or faces that index past them")
+    for parent in reversed(Sdf.Path(path).GetParentPath().GetPrefixes()):
+        if not stage.GetPrimAtPath(parent):
+            UsdGeom.Xform.Define(stage, parent)
+    prim = UsdGeom.Mesh.Define(stage, path)
+    points = space.points(vertices)
+    prim.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    prim.CreatePointsAttr(_f3(points))
+    prim.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)))
+    prim.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.ravel()))
+    if len(points):
+        prim.CreateExtentAttr(_extent(points))
+    return prim
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+class CurveData(NamedTuple):
+    """One curve of a BasisCurves prim, in metres with Z up (the prim's transform applied)."""
+
+    kind: str  # "bezier", "bspline", "catmullRom" (cubic) or "linear"
+    points: np.ndarray  # (n, 3) control points [m]
+    periodic: bool
+
+
+def read_curve(file: str | os.PathLike, prim: str, curve: int = 0, time: float | None = None) -> CurveData:
+    """Curve number `curve` of the BasisCurves prim at path `prim` in the USD file `file`, at time
+    code `time` (default: the earliest time sample, or the default value). Converted from the
+    stage's metersPerUnit and upAxis and the prim's local-to-world transform."""
+    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    file = os.fspath(file)
+    if not os.path.isfile(file):
+        raise UsdError(f"no such file {file!r}", field="file")
+    try:
+        stage = Usd.Stage.Open(file, Usd.Stage.LoadAll)
+    except Tf.ErrorException as exc:
+        raise UsdError(f"cannot open {file!r} as USD: {_first_line(exc)}", field="file") from None
+    if stage is None:
+        raise UsdError(f"cannot open {file!r} as USD", field="file")
+    if not Sdf.Path.IsValidPathString(prim) or not Sdf.Path(prim).IsAbsolutePath():
+        raise UsdError(f"{prim!r} is not an absolute prim path such as '/World/rope/curve'", field="prim")
+    p = stage.GetPrimAtPath(prim)
+    if not p:
+        raise UsdError(f"no prim {prim!r} in {file}", field="prim")
+    if not p.IsA(UsdGeom.BasisCurves):
+        raise UsdError(f"prim {prim!r} in {file} is a {p.GetTypeName() or 'typeless prim'}, not a BasisCurves",
+                       field="prim")
+    curves = UsdGeom.BasisCurves(p)
+    code = Usd.TimeCode.EarliestTime() if time is None else Usd.TimeCode(float(time))
+    points = curves.GetPointsAttr().Get(code)
+    counts = curves.GetCurveVertexCountsAttr().Get(code)
+    if points is None or counts is None or len(counts) == 0:
+        raise UsdError(f"prim {prim!r} in {file} has no points or curveVertexCounts", field="prim")
+    counts = np.asarray(counts, dtype=int)
+    if not 0 <= curve < len(counts):
+        raise UsdError(f"prim {prim!r} has {len(counts)} curve{'s' if len(counts) != 1 else ''}; "
+                       f"there is no curve {curve}", field="curve")
+    pts = np.asarray(points, dtype=float)
+    if counts.sum() != len(pts) or np.any(counts < 1):
+        raise UsdError(f"prim {prim!r} in {file}: curveVertexCounts do not add up to the {len(pts)} points",
+                       field="prim")
+    start = int(counts[:curve].sum())
+    pts = pts[start:start + counts[curve]]
+    kind = curves.GetTypeAttr().Get()
+    basis = curves.GetBasisAttr().Get() if kind == "cubic" else "linear"
+    if basis not in ("bezier", "bspline", "catmullRom", "linear"):
+        raise UsdError(f"prim {prim!r}: unsupported curve basis {basis!r}", field="prim")
+    wrap = curves.GetWrapAttr().Get()
+    if wrap == "pinned":
+        raise UsdError(f"prim {prim!r}: pinned curves are not supported; use nonperiodic or periodic",
+                       field="prim")
+    world = np.array(curves.ComputeLocalToWorldTransform(code), dtype=float)
+    pts = pts @ world[:3, :3] + world[3, :3]
+    space = Space("Y" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y else "Z",
+                  float(UsdGeom.GetStageMetersPerUnit(stage)))
+    pts = space.to_ropekit(pts)
+    if not np.all(np.isfinite(pts)):
+        raise UsdError(f"prim {prim!r} in {file} has non-finite points", field="prim")
+    return CurveData(str(basis), pts, wrap == "periodic")
+
+
+def _first_line(exc: Exception) -> str:
+    text = " ".join(str(exc).split())
+    return text[:300]
+
+
+def centerline_from_usd(file: str | os.PathLike, prim: str, curve: int = 0, time: float | None = None,
+                        up=(0.0, 0.0, 1.0), section_roll: float = 0.0):
+    """A reference centerline from a BasisCurves prim (see read_curve): cubic Bezier, B-spline
+    and Catmull-Rom curves exactly (as a BezierCurve), linear ones as the smooth Curve through
+    their points."""
+    from .model.bezier import BezierCurve, bezier_from_basis
+    from .model.centerline import Curve
+
+    data = read_curve(file, prim, curve, time)
+    try:
+        if data.kind == "linear":
+            return Curve(data.points, np.asarray(up, dtype=float), data.periodic, section_roll=section_roll)
+        control = bezier_from_basis(data.points, data.kind, data.periodic)
+        return BezierCurve(control, np.asarray(up, dtype=float), data.periodic, section_roll=section_roll)
+    except ModelError as exc:  # degenerate or not smooth
+        raise UsdError(f"curve {curve} of {prim!r} in {file}: {exc}", field="curve") from None
