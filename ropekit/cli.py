@@ -1,4 +1,5 @@
-"""The `ropekit` command line: `ropekit run SCENE.toml` and `ropekit check SCENE.toml`.
+"""The `ropekit` command line: `ropekit run SCENE.toml`, `ropekit check SCENE.toml` and
+`ropekit bake RESULT_DIR`.
 
 Exit status: 0 on success, 2 for bad input (a scene or model that cannot be built, or a usage
 error), 1 when the solver fails (after writing the converged steps) or the outputs cannot be
@@ -13,7 +14,10 @@ import sys
 import time
 
 from . import __version__
-from .errors import ConvergenceError, ModelError, RopekitError
+from .bake.options import CURVE_KINDS, STAGE_FORMATS
+from .bake.skin import JOINT_PLACEMENTS
+from .bake.space import UP_AXES
+from .errors import BakeError, ConvergenceError, ModelError, RopekitError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -35,7 +39,38 @@ def _parser() -> argparse.ArgumentParser:
     check = commands.add_parser("check", help="check a scene file without solving it")
     check.add_argument("scene", metavar="SCENE.toml", help="the scene file")
     check.set_defaults(handler=_check)
+    _bake_parser(commands)
     return parser
+
+
+def _bake_parser(commands) -> None:
+    bake = commands.add_parser(
+        "bake", help="write the USD stage (or one frame as a mesh file) of an earlier run, without solving",
+        description="Bake the result of `ropekit run` again with other options. Options default to the "
+                    "scene's [output] and [output.bake] settings.")
+    bake.add_argument("result", metavar="RESULT_DIR", help="the output folder of `ropekit run`")
+    bake.add_argument("-o", "--output", metavar="FILE",
+                      help="the stage to write, .usda, .usdc or .usdz (default: RESULT_DIR/<name>.<format>)")
+    bake.add_argument("--format", choices=STAGE_FORMATS, help="stage format when no --output is given")
+    bake.add_argument("--curves", choices=CURVE_KINDS, help="centerlines as cubic Bezier or linear BasisCurves")
+    bake.add_argument("--skin", action=argparse.BooleanOptionalAction, default=None,
+                      help="the tube as a UsdSkel skinned mesh")
+    bake.add_argument("--mesh", action=argparse.BooleanOptionalAction, default=None,
+                      help="the tube as a mesh with time-sampled points")
+    bake.add_argument("--samples", type=int, metavar="N", help="samples (tube rings, curve points) per element")
+    bake.add_argument("--sides", type=int, metavar="N", help="segments around a round section")
+    bake.add_argument("--joints", choices=JOINT_PLACEMENTS, help="a skeleton joint at every sample or node")
+    bake.add_argument("--up-axis", choices=UP_AXES, help="the stage's up axis (the data is rotated)")
+    bake.add_argument("--meters-per-unit", type=float, metavar="M", help="the stage's length unit, e.g. 0.01")
+    bake.add_argument("--fps", type=float, metavar="FPS", help="time codes per second")
+    bake.add_argument("--stripes", action=argparse.BooleanOptionalAction, default=None,
+                      help="a stripe texture that shows the twist")
+    bake.add_argument("--export", metavar="FILE",
+                      help="instead of a stage, write the tubes of one frame to FILE (.glb, .obj or .ply)")
+    bake.add_argument("--frame", type=int, default=-1, metavar="N",
+                      help="the time sample for --export (default: the last; negative counts from the end)")
+    bake.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    bake.set_defaults(handler=_bake)
 
 
 def _plural(n: int, word: str) -> str:
@@ -92,6 +127,33 @@ def _run(args: argparse.Namespace) -> int:
         say(f"failed; converged steps written to {out}/{RESULT_FILE} and {out}/{SUMMARY_FILE}")
         raise
     say(f"completed in {time.perf_counter() - start:.2f} s: {out}/{RESULT_FILE}, {out}/{SUMMARY_FILE}")
+    if scene.output.usd:
+        say(f"baked {out}/{scene.output.usd_name}.{scene.output.bake.format}")
+    return EXIT_OK
+
+
+def _bake(args: argparse.Namespace) -> int:
+    from .bake.outputs import bake_scene, export_frame
+    from .result import load_run
+
+    say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
+    if args.export is not None and (args.output is not None or args.format is not None):
+        raise BakeError("--export writes a mesh file instead of a stage; give it without --output and --format")
+    if args.output is not None and args.format is not None:
+        raise BakeError("give --output FILE (its extension sets the format) or --format, not both")
+    run = load_run(args.result)
+    options = run.scene.output.bake.with_changes(
+        format=args.format, curves=args.curves, skin=args.skin, mesh=args.mesh, samples=args.samples,
+        sides=args.sides, joints=args.joints, up_axis=args.up_axis, meters_per_unit=args.meters_per_unit,
+        fps=args.fps, stripes=args.stripes)
+    start = time.perf_counter()
+    if args.export is not None:
+        export_frame(run.trajectory, args.export, args.frame, options)
+        say(f"wrote frame {args.frame % len(run.trajectory)} of {args.result} to {args.export} "
+            f"in {time.perf_counter() - start:.2f} s")
+        return EXIT_OK
+    path = bake_scene(run.folder, run.scene, run.trajectory, options, args.output)
+    say(f"baked {len(run.trajectory)} samples of {args.result} to {path} in {time.perf_counter() - start:.2f} s")
     return EXIT_OK
 
 

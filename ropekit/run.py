@@ -2,6 +2,9 @@
 
 Both files are written atomically (a temporary file in DIR, then a rename), so a reader never
 sees half a file. A solve that fails still writes its converged steps, with status "failed".
+
+DIR/scene.json keeps the scene as run, so `ropekit bake DIR` can rebuild the model later; with
+`[output] usd = true` a completed run is then baked to a USD stage in DIR.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from .trajectory import Trajectory
 
 RESULT_FILE = "result.npz"
 SUMMARY_FILE = "summary.json"
+SCENE_FILE = "scene.json"
+"""The scene as run (its parsed document), kept so that `ropekit bake` can rebuild the model."""
 
 Progress = Callable[[float, dict], None]
 """Called after each converged load step with its load factor and statistics (statics), or after
@@ -74,6 +79,10 @@ def run_scene(scene: Scene, out_dir: str | os.PathLike | None = None,
         _write(folder, scene, None, "failed", f"{type(exc).__name__}: {exc}", time.perf_counter() - start)
         raise
     _write(folder, scene, trajectory, "completed", "", time.perf_counter() - start)
+    if scene.output.usd:
+        from .bake.outputs import bake_scene
+
+        bake_scene(folder, scene, trajectory)
     return trajectory
 
 
@@ -87,6 +96,8 @@ def _write(folder: Path, scene: Scene, trajectory: Trajectory | None, status: st
         if result.exists():
             result.unlink()  # a stale result from an earlier run would contradict the summary
     write_json_atomic(folder / SUMMARY_FILE, summary(scene, trajectory, status, message, wall_seconds))
+    if scene.document is not None:
+        write_json_atomic(folder / SCENE_FILE, scene.document)
 
 
 def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: str,

@@ -59,6 +59,7 @@ class Trajectory:
     def arrays(self) -> dict[str, np.ndarray]:
         """The result.npz contents: time, q, and per rod s, positions, frames, forces, moments."""
         out = {"time": np.asarray(self.time, dtype=float), "q": np.asarray(self.q)}
+        out["load_factor"] = np.asarray(self.load_factor, dtype=float)  # what a reader needs to rebuild the loads
         for key in ("qdot", "qddot"):
             if getattr(self, key) is not None:
                 out[key] = np.asarray(getattr(self, key))

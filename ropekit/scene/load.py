@@ -7,6 +7,8 @@ SceneError "FILE: key.path: reason".
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 import os
 import re
@@ -17,8 +19,9 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from ..bake.options import BakeOptions
 from ..constraints import reduce
-from ..errors import ModelError, SceneError
+from ..errors import ModelError, SceneError, UsdError
 from ..model import (
     Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
     Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
@@ -47,10 +50,15 @@ class Probe:
 
 @dataclass(frozen=True)
 class Output:
-    """Output folder (relative to the working directory unless absolute) and probes."""
+    """Output folder (relative to the working directory unless absolute) and probes; with
+    `usd`, a USD stage baked with `bake` into the folder, `<usd_name>.<format>` (default: the
+    scene name)."""
 
     dir: str
     probes: tuple[Probe, ...] = ()
+    usd: bool = False
+    bake: BakeOptions = BakeOptions()
+    usd_name: str = "scene"
 
 
 @dataclass(frozen=True)
@@ -62,6 +70,7 @@ class Scene:
     analysis: Analysis
     output: Output
     source: str
+    document: dict | None = None  # the scene as parsed, its file paths made absolute (see portable)
 
 
 def load_scene(path: str | os.PathLike) -> Scene:
@@ -89,7 +98,24 @@ def scene_from_dict(doc: Any, source: str = "<dict>") -> Scene:
         data = SCENE.convert(doc, ())
     except Invalid as exc:
         raise SceneError(exc.reason, file=source, key=format_path(exc.path)) from None
-    return _Builder(source).scene(data)
+    scene = _Builder(source).scene(data)
+    return dataclasses.replace(scene, document=portable(doc, _folder(source)))
+
+
+def _folder(source: str) -> str:
+    """The folder that relative file names in a scene from `source` are taken in."""
+    return os.getcwd() if source.startswith("<") else os.path.dirname(os.path.abspath(source))
+
+
+def portable(doc: dict, folder: str) -> dict:
+    """A checked scene document with the files it reads (USD centerlines) as absolute paths, so
+    it loads the same model from anywhere (a run folder keeps it as scene.json)."""
+    doc = copy.deepcopy(doc)
+    for rod in doc.get("rods", {}).values():
+        centerline = rod.get("centerline", {})
+        if centerline.get("kind") == "usd":
+            centerline["file"] = os.path.normpath(os.path.join(folder, centerline["file"]))
+    return doc
 
 
 def _default_name(source: str) -> str:
@@ -200,8 +226,12 @@ class _Builder:
         for i, p in enumerate(out["probes"]):
             path = ("output", "probes", i)
             probes.append(Probe(p["rod"], p["at"], self.arc_length(p["rod"], p["at"], path)))
+        with self.at(("output", "bake")):
+            bake = BakeOptions(**{k: v for k, v in out["bake"].items() if k != "name"}, skin=out["skin"],
+                               mesh=out["mesh"])
         return Scene(name, model, Analysis(analysis["kind"], settings),
-                     Output(out["dir"] if out["dir"] is not None else os.path.join("out", name), tuple(probes)),
+                     Output(out["dir"] if out["dir"] is not None else os.path.join("out", name), tuple(probes),
+                            out["usd"], bake, out["bake"]["name"] or name),
                      self.source)
 
     def rod(self, key: str, r: dict, materials: dict[str, Material]) -> Rod:
@@ -217,7 +247,10 @@ class _Builder:
                                  "constant not a positive finite number)")
         c = r["centerline"]
         with self.at(path + ("centerline",)):
-            centerline = _CENTERLINES[c["kind"]](c, math.radians(c["section_roll"]))
+            if c["kind"] == "usd":
+                centerline = self.usd_centerline(c, path + ("centerline",))
+            else:
+                centerline = _CENTERLINES[c["kind"]](c, math.radians(c["section_roll"]))
             length = centerline.length
             if not (math.isfinite(length) and length > 0):
                 raise ModelError(f"the centerline's length is not a positive finite number ({length!r} m)")
@@ -233,6 +266,17 @@ class _Builder:
             self.fail(path, "the stiffness (E A, G J, E I) or the mass per length is out of range")
         with self.at(path):
             return Rod(key, centerline, section, material, r["elements"])
+
+    def usd_centerline(self, c: dict, path: KeyPath):
+        """A centerline read from a BasisCurves prim; a file name is relative to the scene's folder."""
+        from ..usd import centerline_from_usd
+
+        file = os.path.join(_folder(self.source), c["file"])
+        try:
+            return centerline_from_usd(file, c["prim"], c["curve"], c["time"], c["up"],
+                                       section_roll=math.radians(c["section_roll"]))
+        except UsdError as exc:
+            self.fail(path + (exc.field,), str(exc))
 
     def rod_named(self, name: str, path: KeyPath) -> Rod:
         if name not in self.rods:

@@ -20,6 +20,9 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from ..bake.options import CURVE_KINDS, STAGE_FORMATS, BakeOptions
+from ..bake.skin import JOINT_PLACEMENTS
+from ..bake.space import UP_AXES
 from ..model.model import DOF_NAMES
 from ..solvers.dynamic import INTEGRATORS, STARTS, DynamicSettings
 from ..solvers.static import StaticSettings
@@ -661,6 +664,16 @@ CENTERLINE = Tagged("kind", {
         Field("closed", Boolean(), False, "-", "Join the last point to the first (a ring)."),
         _ROLL,
     ), doc="Smooth curve through points."),
+    "usd": Table((
+        Field("file", String(), unit="", doc="A USD file (.usda, .usdc, .usdz), relative to the scene file's folder."),
+        Field("prim", String(), unit="", doc='Path of a BasisCurves prim in it, e.g. `"/World/rope/curve"`.'),
+        Field("curve", Integer(0), 0, "", "Which curve of the prim (0 = the first)."),
+        Field("time", FINITE, None, "", "Time code to read (default: the earliest time sample, or the default value)."),
+        Field("up", Vector(nonzero=True), _UP, "-", "Section axis iz: `up` made normal to the tangent."),
+        _ROLL,
+    ), doc="A curve drawn in a DCC tool or written by a bake: cubic Bezier, B-spline and Catmull-Rom curves "
+           "are taken exactly, linear ones as the smooth curve through their points; the prim's transform "
+           "and the stage's metersPerUnit and upAxis are applied."),
 }, doc="The reference (unloaded) centerline, picked by `kind`.")
 
 MAX_ELEMENTS = 100_000
@@ -848,6 +861,32 @@ DAMPING = Table((
 
 PROBE = Table((_rod_field(), _AT), doc="A point whose final fields go into summary.json.")
 
+_BAKE_DEFAULTS = BakeOptions()
+UNIT_INTERVAL = Number(0.0, 1.0, closed=True)
+
+BAKE = Table((
+    Field("format", Choice(STAGE_FORMATS), _BAKE_DEFAULTS.format, "-",
+          '`"usdc"` (binary), `"usda"` (text) or `"usdz"` (a package with the texture).'),
+    Field("name", String(name=True), None, "",
+          "File name of the stage, without the extension (default: the scene name)."),
+    Field("curves", Choice(CURVE_KINDS), _BAKE_DEFAULTS.curves, "-",
+          'Centerlines as BasisCurves: `"bezier"` (cubic, exact from the elements), `"linear"` or `"none"`.'),
+    Field("samples", Integer(1, 64), _BAKE_DEFAULTS.samples, "", "Samples (tube rings, curve points) per element."),
+    Field("sides", Integer(3, 256), _BAKE_DEFAULTS.sides, "", "Segments around a round or elliptical section."),
+    Field("joints", Choice(JOINT_PLACEMENTS), _BAKE_DEFAULTS.joints, "-",
+          'Skeleton joints at every sample (`"samples"`: the skin reproduces the tube) or every node (`"nodes"`).'),
+    Field("up_axis", Choice(UP_AXES), _BAKE_DEFAULTS.up_axis, "-",
+          '`"Z"` as simulated, or `"Y"`: the data rotated so that +z becomes +y.'),
+    Field("meters_per_unit", POSITIVE, _BAKE_DEFAULTS.meters_per_unit, "m",
+          "Length unit of the stage (0.01: centimetres); lengths are converted."),
+    Field("fps", POSITIVE, None, "1/s",
+          "Time codes per second (default: the dynamic analysis' fps; for statics 24, one load step per time code)."),
+    Field("color", Numbers(UNIT_INTERVAL, length=3), _BAKE_DEFAULTS.color, "-", "Material colour, linear RGB."),
+    Field("roughness", UNIT_INTERVAL, _BAKE_DEFAULTS.roughness, "-", "Material roughness."),
+    Field("stripes", Boolean(), _BAKE_DEFAULTS.stripes, "-",
+          "A stripe texture along the tube that shows its twist (a PNG next to the stage)."),
+), doc="How the USD stage of `usd = true` is written (see docs/bake.md).")
+
 SCENE_TABLE = Table((
     Field("name", String(name=True), None, "",
           "Scene name (default: the file name without `.toml`); used in the default output folder."),
@@ -858,6 +897,11 @@ OUTPUT = Table((
     Field("dir", String(), None, "",
           "Output folder (default `out/<scene name>`), relative to the working directory."),
     Field("probes", ArrayOf(PROBE), [], "", "Points reported in summary.json."),
+    Field("usd", Boolean(), False, "-", "Bake the run to a USD stage in the output folder (see `[output.bake]`)."),
+    Field("skin", Boolean(), _BAKE_DEFAULTS.skin, "-", "In the stage: the tube as a skinned mesh (UsdSkel)."),
+    Field("mesh", Boolean(), _BAKE_DEFAULTS.mesh, "-",
+          "In the stage: the tube as a plain mesh with time-sampled points, for tools without UsdSkel."),
+    Field("bake", BAKE, {}, "", "`[output.bake]`: how the stage is written."),
 ), doc="Where results go.")
 
 SCENE = Table((
@@ -960,6 +1004,7 @@ def reference_markdown() -> str:
     lines += _tagged_md("### `[analysis]`", ANALYSIS, "####")
     lines += _table_md("### `[output]`", OUTPUT)
     lines += _table_md("#### `probes` (items of)", PROBE)
+    lines += _table_md("#### `[output.bake]`", BAKE)
     return "\n".join(lines).rstrip() + "\n"
 
 
