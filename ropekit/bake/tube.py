@@ -60,7 +60,8 @@ def section_profile(section: Section, sides: int = 16) -> Profile:
     normals = np.stack([b * c, a * s], axis=1)
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     chord = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    u = np.concatenate([[0.0], np.cumsum(chord)]) / chord.sum()
+    length = np.concatenate([[0.0], np.cumsum(chord)])
+    u = length / length[-1]
     edges = np.stack([np.arange(sides), np.arange(1, sides + 1)], axis=1)
     return Profile(points, normals, u, edges, np.arange(sides))
 
@@ -171,8 +172,12 @@ def export_meshes(path: str | os.PathLike, meshes: dict) -> None:
     if not meshes:
         raise BakeError(f"{path}: no meshes to write")
     trimesh = _trimesh()
-    if ext == "ply":
-        item = trimesh.util.concatenate(list(meshes.values())) if len(meshes) > 1 else next(iter(meshes.values()))
+    if ext == "ply":  # one mesh: the rods' vertices stacked, their faces renumbered
+        parts = list(meshes.values())
+        offsets = np.cumsum([0] + [len(m.vertices) for m in parts[:-1]])
+        item = trimesh.Trimesh(np.vstack([m.vertices for m in parts]),
+                               np.vstack([m.faces + k for m, k in zip(parts, offsets)]),
+                               vertex_normals=np.vstack([m.vertex_normals for m in parts]), process=False)
     else:
         item = trimesh.Scene()
         for name, mesh in meshes.items():
