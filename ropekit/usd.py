@@ -143,8 +143,9 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
         for gprim in bound:
             UsdShade.MaterialBindingAPI.Apply(gprim.GetPrim()).Bind(material)
             gprim.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(*options.color)]))
+    collider_names = prim_names(list(colliders))
     for name, mesh in colliders.items():
-        write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(Tf.MakeValidIdentifier(name)), mesh, space)
+        write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
     return stage
 
 

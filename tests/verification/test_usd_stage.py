@@ -15,6 +15,7 @@ import pytest
 import trimesh
 from pxr import Usd, UsdGeom, UsdSkel, UsdValidation
 
+import ropekit as rk
 from ropekit.bake.options import BakeOptions
 from ropekit.bake.outputs import bake_usd
 from ropekit.bake.rods import bake_rods
@@ -22,6 +23,7 @@ from ropekit.bake.sampling import evaluate_bezier, sample_arc_lengths
 from ropekit.bake.timing import timing
 from ropekit.bake.tube import sweep
 from ropekit.errors import BakeError
+from ropekit.trajectory import Trajectory
 from ropekit.usd import write_stage
 
 from bake_models import bent_twisted, pendulum, ring
@@ -303,3 +305,26 @@ def test_failed_bake_leaves_no_file(tmp_path):
     with pytest.raises(BakeError, match=r"USD files must end in \.usda, \.usdc or \.usdz, got '\.usd'"):
         bake_usd(pendulum(), tmp_path / "x.usd", BakeOptions())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_several_rods(tmp_path):
+    """Two rods, an open one and a ring, whose names clash as USD identifiers ('rope-a' and
+    'rope_a'): each gets its own prim, curve, skeleton and material; the stage validates."""
+    mat = rk.Material.from_moduli(1e7, poisson_ratio=0.4, density=1000.0)
+    rods = [rk.Rod("rope-a", rk.Line([0, 0, 0], [1, 0, 0]), rk.circle(0.01), mat, 3),
+            rk.Rod("rope_a", rk.Circle([0, 0, 1], 0.3, [0, 0, 1], [1, 0, 0]), rk.rectangle(0.02, 0.01), mat, 6)]
+    model = rk.Model(rods)
+    q = np.zeros((2, model.mesh.dof_count))
+    q[1, 2::7] = 0.01  # every node moves 1 cm along its iz
+    trajectory = Trajectory(model, np.array([0.0, 1.0]), q)
+    bake_usd(trajectory, tmp_path / "two.usda", BakeOptions(mesh=True))
+    stage = open_stage(tmp_path / "two.usda")
+    assert findings(stage) == []
+    check_beyond_validators(stage, [0.0, 1.0])
+    for prim, rod in (("/World/rope_a", "rope-a"), ("/World/rope_a_1", "rope_a")):
+        assert stage.GetPrimAtPath(prim).GetCustomDataByKey("ropekit:rod") == rod
+        assert stage.GetPrimAtPath(f"{prim}/skinned/skeleton") and stage.GetPrimAtPath(f"/World/Looks/{prim[7:]}")
+    ring_curve = UsdGeom.BasisCurves(stage.GetPrimAtPath("/World/rope_a_1/curve"))
+    assert ring_curve.GetWrapAttr().Get() == "periodic"
+    lifted = np.array(ring_curve.GetPointsAttr().Get(1))[::3]
+    np.testing.assert_allclose(lifted[:, 2], 1.01, atol=1e-6)
