@@ -23,7 +23,6 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-import uuid
 from typing import NamedTuple
 
 import numpy as np
@@ -43,19 +42,21 @@ LOOKS = "/World/Looks"
 COLLIDERS = "/World/colliders"
 
 
-def _pxr():
-    """The pxr modules, imported on first use."""
+def _require_pxr() -> None:
+    """Fail with an install hint when usd-core is missing (each function imports what it uses
+    from pxr, so that importing this module costs nothing)."""
     try:
-        from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+        import pxr  # noqa: F401
     except ImportError as exc:
-        raise BakeError("USD output needs usd-core: pip install usd-core") from exc
-    return Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+        raise BakeError("USD files need usd-core: pip install usd-core") from exc
 
 
 def prim_names(names: list[str]) -> dict[str, str]:
-    """A valid, unique USD prim name for each rod name ('-' and other characters become '_';
-    a clash gets a numeric suffix), in the order given."""
-    Tf = _pxr()[2]
+    """A valid, unique USD prim name for each name ('-' and other characters become '_'; a name
+    that then clashes with an earlier one gets a numeric suffix)."""
+    _require_pxr()
+    from pxr import Tf
+
     out, used = {}, {"Looks", "colliders"}
     for name in names:
         base = Tf.MakeValidIdentifier(name)
@@ -80,7 +81,9 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
     if ext not in STAGE_FORMATS:
         raise BakeError(f"{path}: USD files must end in .usda, .usdc or .usdz, got "
                         f"{('.' + ext) if ext else 'no extension'!r}")
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    _require_pxr()
+    from pxr import Sdf, UsdUtils
+
     folder = os.path.dirname(os.path.abspath(path))
     stem = os.path.splitext(os.path.basename(path))[0]
     texture = f"{stem}_stripes.png" if options.stripes else None
@@ -115,7 +118,9 @@ def _umask() -> int:
 
 
 def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict):
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    """The stage in memory: its metadata, each rod's prims and material, the colliders."""
+    from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
+
     space = options.space
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if space.up_axis == "Y" else UsdGeom.Tokens.z)
@@ -150,17 +155,20 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
 
 
 def _f3(values: np.ndarray):
-    Vt = _pxr()[8]
+    from pxr import Vt
+
     return Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(values, dtype=np.float32))
 
 
 def _floats(values: np.ndarray):
-    Vt = _pxr()[8]
+    from pxr import Vt
+
     return Vt.FloatArray.FromNumpy(np.ascontiguousarray(values, dtype=np.float32))
 
 
 def _extent(points: np.ndarray, pad: float = 0.0):
-    Vt = _pxr()[8]
+    from pxr import Vt
+
     box = np.stack([points.min(axis=0) - pad, points.max(axis=0) + pad])
     return Vt.Vec3fArray.FromNumpy(box.astype(np.float32))
 
@@ -168,7 +176,8 @@ def _extent(points: np.ndarray, pad: float = 0.0):
 def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
     """The centerline as BasisCurves: Bezier control points from the samples and r' (exact for
     straight references), or the samples as a polyline; normals i2, widths, strain and twist."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    from pxr import Sdf, UsdGeom, Vt
+
     space, samples = options.space, rod.samples
     curves = UsdGeom.BasisCurves.Define(stage, path)
     bezier = options.curves == "bezier"
@@ -200,9 +209,10 @@ def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
     return curves
 
 
-def _tube_mesh(stage, path, rod: BakedRod, space: Space, points: np.ndarray, normals: np.ndarray):
+def _tube_mesh(stage, path, rod: BakedRod, points: np.ndarray | None, normals: np.ndarray | None):
     """A Mesh prim with the tube's topology, UVs and the given points and normals (unsampled)."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    from pxr import Sdf, UsdGeom, Vt
+
     mesh = UsdGeom.Mesh.Define(stage, path)
     mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)  # a polygonal tube with its own normals
     mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(rod.tube.face_counts))
@@ -219,7 +229,8 @@ def _tube_mesh(stage, path, rod: BakedRod, space: Space, points: np.ndarray, nor
 
 def _skinned(stage, path, rod: BakedRod, codes, options: BakeOptions):
     """SkelRoot with the skeleton, its animation and the rest tube bound to it."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    from pxr import Gf, UsdSkel, Vt
+
     space, samples, skin = options.space, rod.samples, rod.skin
     root = UsdSkel.Root.Define(stage, path)
     skeleton = UsdSkel.Skeleton.Define(stage, path.AppendChild("skeleton"))
@@ -253,8 +264,7 @@ def _skinned(stage, path, rod: BakedRod, codes, options: BakeOptions):
         extent_attr.Set(_extent(space.points(samples.positions[t]), pad), code)
 
     rest_points, rest_normals = sweep(rod.tube, rod.rest_positions, rod.rest_frames)
-    mesh = _tube_mesh(stage, path.AppendChild("tube"), rod, space, space.points(rest_points),
-                      space.vectors(rest_normals))
+    mesh = _tube_mesh(stage, path.AppendChild("tube"), rod, space.points(rest_points), space.vectors(rest_normals))
     binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
     binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
     binding.CreateJointIndicesPrimvar(False, 2).Set(Vt.IntArray.FromNumpy(skin.indices.ravel()))
@@ -266,7 +276,7 @@ def _skinned(stage, path, rod: BakedRod, codes, options: BakeOptions):
 def _point_cache(stage, path, rod: BakedRod, codes, options: BakeOptions):
     """The swept tube as a plain Mesh with time-sampled points, normals and extent."""
     space, samples = options.space, rod.samples
-    mesh = _tube_mesh(stage, path, rod, space, None, None)
+    mesh = _tube_mesh(stage, path, rod, None, None)
     points_attr, normals_attr, extent_attr = mesh.CreatePointsAttr(), mesh.CreateNormalsAttr(), mesh.CreateExtentAttr()
     for t, code in enumerate(codes):
         points, normals = sweep(rod.tube, samples.positions[t], samples.frames[t])
@@ -280,7 +290,8 @@ def _point_cache(stage, path, rod: BakedRod, codes, options: BakeOptions):
 def _material(stage, path, options: BakeOptions, texture: str | None):
     """A UsdPreviewSurface of the options' colour and roughness; with a texture, the stripe
     image times the colour, read through the `st` primvar."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    from pxr import Gf, Sdf, UsdGeom, UsdShade
+
     UsdGeom.Scope.Define(stage, path.GetParentPath())
     material = UsdShade.Material.Define(stage, path)
     surface = UsdShade.Shader.Define(stage, path.AppendChild("surface"))
@@ -312,7 +323,9 @@ def write_static_mesh(stage, path, mesh, space: Space = Space()):
     """A static Mesh prim at `path` from a triangle mesh (anything with `vertices` (V, 3) [m]
     and `faces` (F, 3), such as a trimesh.Trimesh), in the stage's `space`. The hook for
     colliders: they are written as plain meshes."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    _require_pxr()
+    from pxr import Sdf, UsdGeom, Vt
+
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int32)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
@@ -348,7 +361,9 @@ def read_curve(file: str | os.PathLike, prim: str, curve: int = 0, time: float |
     """Curve number `curve` of the BasisCurves prim at path `prim` in the USD file `file`, at time
     code `time` (default: the earliest time sample, or the default value). Converted from the
     stage's metersPerUnit and upAxis and the prim's local-to-world transform."""
-    Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt = _pxr()
+    _require_pxr()
+    from pxr import Sdf, Tf, Usd, UsdGeom
+
     file = os.fspath(file)
     if not os.path.isfile(file):
         raise UsdError(f"no such file {file!r}", field="file")

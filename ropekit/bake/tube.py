@@ -168,7 +168,8 @@ def export_meshes(path: str | os.PathLike, meshes: dict) -> None:
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in MESH_FORMATS:
-        raise BakeError(f"{path}: mesh files must end in .glb, .obj or .ply, got {ext and '.' + ext or 'no extension'!r}")
+        got = f"'.{ext}'" if ext else "no extension"
+        raise BakeError(f"{path}: mesh files must end in .glb, .obj or .ply, got {got}")
     if not meshes:
         raise BakeError(f"{path}: no meshes to write")
     trimesh = _trimesh()

@@ -13,8 +13,6 @@ import math
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 import ropekit as rk
 from ropekit.scene import scene_from_dict
 
