@@ -322,3 +322,42 @@ def test_forced_reanchoring_keeps_node_frames_and_energy():
           f"{['%.2e' % e for e in estimates]}")
     assert rate >= 1.8
     assert all(c < 2.0 * e for c, e in zip(changes, estimates))
+
+
+@pytest.mark.parametrize("turns, alpha, duration", [(1, 20.0, 2.0), (2, 150.0, 1.5)])
+def test_twisted_ring_writhes_and_keeps_its_linking_number(turns, alpha, duration):
+    """A stress-free ring (radius 0.2 m, 10 mm rubber, E = 1e7 Pa, 32 elements) given whole
+    turns of twist (twist_turns; the rest state spreads them evenly) is not in equilibrium: the
+    twist rotates the section's natural curvature, and the ring buckles out of its plane into a
+    writhed shape. Free, no gravity, mass damping `alpha` [1/s], generalized-alpha
+    (rho_inf = 0.8) with adaptive steps. With two turns the relaxation heads for self-contact,
+    which nothing prevents yet (contact is a later feature): the heavy damping keeps the ring
+    short of it for this run, so the linking number is still an invariant.
+
+    SOURCE: Calugareanu-White-Fuller: for a closed ribbon Lk = Tw + Wr, and Lk is a topological
+    invariant while the rod does not pass through itself; writhe from the Gauss double integral
+    of the centerline and twist from the section frames (tests/verification/topology.py, 16
+    samples per element), independent of ropekit's strain formulas.
+    TOLERANCE: |Tw + Wr - turns| < 2e-3 at every output frame (the second-order quadrature
+    of both integrals over 512 samples; measured 1e-4), the ring leaves its plane (writhe at the
+    end at least 0.2 turn), and the run completes.
+    """
+    from topology import twist, writhe
+
+    material = rk.Material.from_moduli(1e7, poisson_ratio=0.4, density=1000.0)
+    ring = rk.Circle([0, 0, 0], 0.2, [0, 0, 1], [1, 0, 0])
+    model = rk.Model([rk.Rod("ring", ring, rk.circle(0.01), material, 32, twist_turns=turns)],
+                     damping=rk.Damping(alpha=alpha))
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=duration, fps=10, integrator="generalized_alpha",
+                                                      rho_inf=0.8))
+    s = np.linspace(0.0, ring.length, 16 * 32, endpoint=False)
+    linking = []
+    for frame in range(len(traj)):
+        fields = traj.sample("ring", s, frame=frame)
+        linking.append((twist(fields.frames[:, 0], fields.frames[:, 1]), writhe(fields.positions)))
+    tw, wr = np.array(linking).T
+    print(f"\n{turns} turns: {traj.reanchors} re-anchorings, {len(traj.steps)} steps; Tw {tw[0]:.4f} -> {tw[-1]:.4f}, "
+          f"Wr {wr[0]:.4f} -> {wr[-1]:.4f}, max |Lk - turns| {np.abs(tw + wr - turns).max():.1e}")
+    assert traj.status == "completed"
+    assert np.abs(tw + wr - turns).max() < 2e-3
+    assert wr[-1] > 0.2
