@@ -31,6 +31,7 @@ class Trajectory:
     series: dict = field(default_factory=dict)  # per-sample scalars, e.g. "energy/kinetic" (T,)
     failed_steps: int = 0  # steps cut back and retried (dynamics)
     poles: np.ndarray | None = None  # (T, elements, 3) the frame chart of each sample (fem/chart.py)
+    branches: np.ndarray | None = None  # (T, elements) [rad] its conversions' branches
     reanchors: int = 0  # element re-anchorings of the chart over the run
 
     def __post_init__(self) -> None:
@@ -54,11 +55,12 @@ class Trajectory:
         if self.poles is None:
             return mesh.reference_chart
         poles = self.poles[frame]
-        key = poles.tobytes()
+        branches = None if self.branches is None else self.branches[frame]
+        key = (poles.tobytes(), None if branches is None else branches.tobytes())
         if key not in self._charts:
             if len(self._charts) > 8:
                 self._charts.clear()
-            self._charts[key] = Chart(mesh, poles)
+            self._charts[key] = Chart(mesh, poles, branches)
         return self._charts[key]
 
     def sample(self, rod: str, s=None, frame: int = -1) -> Fields:
@@ -77,7 +79,7 @@ class Trajectory:
         """The result.npz contents: time, q, and per rod s, positions, frames, forces, moments."""
         out = {"time": np.asarray(self.time, dtype=float), "q": np.asarray(self.q)}
         out["load_factor"] = np.asarray(self.load_factor, dtype=float)  # what a reader needs to rebuild the loads
-        for key in ("qdot", "qddot", "poles"):
+        for key in ("qdot", "qddot", "poles", "branches"):
             if getattr(self, key) is not None:
                 out[key] = np.asarray(getattr(self, key))
         out.update({key: np.asarray(value) for key, value in self.series.items()})

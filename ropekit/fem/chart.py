@@ -12,18 +12,18 @@ a nonlinear function of the node's tangent a whose first and second derivatives 
 element's force and tangent exactly (element.py). Inside every element phi is linear in the
 element's own chart, as in the paper, so the discretization is the paper's whatever the poles.
 
-Between steps an element whose tangent has come within 45 degrees of its pole, or whose start
-node's conversion in the element before it nears the branch cut at pi, is re-anchored: it takes
-the pole of the element before it made normal to its own middle tangent (so poles stay close
-along the rod and conversions small), or another direction far from its tangents. The phi of
+Between steps an element whose tangent has come within 30 degrees of its pole is re-anchored:
+it takes the pole of the element before it, turned by the least angle that puts it 60 degrees
+from its own tangent (so poles stay close along the rod and conversions small). The phi of
 the re-anchored home nodes, their rates and accelerations are re-expressed so that the node
 frames and angular velocities do not change; inside the element only the interpolation changes,
-by a discretization-sized amount. A chart is immutable.
+by a discretization-sized amount. After every step the conversions' branches follow the state,
+so a conversion is a continuous function of the motion, never wrapped by 2 pi. A chart is
+immutable.
 """
 
 from __future__ import annotations
 
-import heapq
 from typing import NamedTuple
 
 import numpy as np
@@ -37,20 +37,25 @@ CHARTS = ("adaptive", "euler321")
 fixed pole iz (reference components) everywhere, which fails where a tangent becomes parallel
 to it."""
 
-REANCHOR_COSINE = 0.866
+REANCHOR_COSINE = float(np.cos(np.radians(30.0)))
 """An element is re-anchored when |cos| of the angle between a tangent in it and its pole
-exceeds this."""
+exceeds this: the paper's chart stays accurate well inside that angle, and every re-anchoring
+changes phi's interpolation a little, so it should happen only when needed."""
 
-CONVERSION_LIMIT = 0.5 * np.pi
-"""An element whose end phi conversion exceeds this [rad] re-anchors the element after it: the
-conversion's branch cut is at pi, and a step must not carry it across."""
+TARGET_COSINE = 0.5
+"""A new pole is turned to 60 degrees from the element's middle tangent: 30 degrees of
+hysteresis, and at most 30 degrees between neighbouring poles."""
+
 
 
 class Chart:
     """Element poles (E, 3), unit, in reference components, with the pole of each element's end
-    node (that of its home element) and which elements convert their end phi."""
+    node (that of its home element), which elements convert their end phi, and the branch of
+    each conversion (E,) [rad]: the conversion is continued from it, so it never jumps by 2 pi
+    (it may grow past pi as the rod winds). Branches start at the twist closed into rings
+    (Rod.twist_turns), a constant conversion of the closing element."""
 
-    def __init__(self, mesh, poles: np.ndarray) -> None:
+    def __init__(self, mesh, poles: np.ndarray, branches: np.ndarray | None = None) -> None:
         poles = np.array(poles, dtype=float)
         poles /= np.linalg.norm(poles, axis=1)[:, None]
         poles.setflags(write=False)
@@ -58,8 +63,11 @@ class Chart:
         self.end_poles = np.ascontiguousarray(poles[mesh.end_home])
         self.converts = np.any(self.end_poles != poles, axis=1)
         self.node_poles = poles[mesh.node_home]
+        branches = np.array(mesh.end_offset if branches is None else branches, dtype=float)
+        branches.setflags(write=False)
+        self.branches = branches
         self.key = hash(poles.tobytes())
-        self.arrays = (poles, self.end_poles, self.converts, mesh.end_tangent, mesh.end_offset)
+        self.arrays = (poles, self.end_poles, self.converts, mesh.end_tangent, branches)
         """What the element kernels take (element.element_forces)."""
 
     def at(self, element: np.ndarray, xi: np.ndarray | None = None) -> np.ndarray:
@@ -67,16 +75,25 @@ class Chart:
         return self.poles[np.asarray(element, dtype=int)]
 
     def end_conversions(self, mesh, q: np.ndarray) -> np.ndarray:
-        """delta (E,) [rad] added to each element's end phi at q (zero where none converts)."""
-        out = np.zeros(mesh.element_count)
+        """delta (E,) [rad] added to each element's end phi at q: the conversion between the
+        charts on the branch nearest `branches` (the branch itself where none converts)."""
+        out = self.branches.copy()
         e = np.flatnonzero(self.converts)
         if e.size:
             a = np.einsum("eij,ej->ei", mesh.end_tangent[e], q[mesh.element_dofs[e]]) + G0[0:3]
-            out[e] = conversion(a, self.end_poles[e], self.poles[e])
+            out[e] = continued(conversion(a, self.end_poles[e], self.poles[e]), self.branches[e])
         return out
 
+    def follow(self, mesh, q: np.ndarray) -> Chart:
+        """The same chart with its branches moved to the conversions at q (called after every
+        accepted step, so the conversions are continued step by step)."""
+        if not np.any(self.converts):
+            return self
+        return Chart(mesh, self.poles, self.end_conversions(mesh, q))
+
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Chart) and np.array_equal(self.poles, other.poles)
+        return isinstance(other, Chart) and np.array_equal(self.poles, other.poles) and \
+            np.array_equal(self.branches, other.branches)
 
     def __hash__(self) -> int:
         return self.key
@@ -85,6 +102,11 @@ class Chart:
 def reference_chart(mesh) -> Chart:
     """The paper's chart: the pole is the reference iz in every element."""
     return Chart(mesh, np.tile([0.0, 0.0, 1.0], (mesh.element_count, 1)))
+
+
+def continued(angle: np.ndarray, branch: np.ndarray) -> np.ndarray:
+    """angle + 2 pi k nearest `branch`."""
+    return branch + np.remainder(angle - branch + np.pi, 2.0 * np.pi) - np.pi
 
 
 def _c2(a: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -168,63 +190,58 @@ class Anchoring:
         def worst(poles: np.ndarray) -> np.ndarray:
             return np.abs(np.einsum("epi,ei->ep", t, poles)).max(axis=1)
 
-        bad = worst(old) > cosine
-        bad[mesh.end_home[np.abs(chart.end_conversions(mesh, q)) > CONVERSION_LIMIT]] = True
-        bad &= ~self.frozen
+        bad = (worst(old) > cosine) & ~self.frozen
         if not np.any(bad):
             return Reanchored(chart, q, v, a, np.flatnonzero(bad))
         poles = old.copy()
-        # along each rod in order, so each new pole is transported from the (new) one before it
-        queue = [int(e) for e in np.flatnonzero(bad)]
-        heapq.heapify(queue)
-        done = set()
-        while queue:
-            e = heapq.heappop(queue)
-            if e in done:
-                continue
-            done.add(e)
+        # in order along each rod, so each new pole is turned from the (new) one before it
+        for e in np.flatnonzero(bad):
             poles[e] = self._new_pole(e, poles, t[e])
-            f = int(mesh.end_home[e])
-            if f > e and not self.frozen[f] and f not in done:
-                a_end = t[e, 2:3]
-                if abs(conversion(a_end, poles[f][None], poles[e][None])[0]) > CONVERSION_LIMIT:
-                    heapq.heappush(queue, f)
         for e, f in self.ties:
-            if e in done or f in done:
+            if bad[e] or bad[f]:
                 poles[f] = poles[e]
         changed = np.flatnonzero(np.any(poles != old, axis=1))
-        new_chart = Chart(mesh, poles)
+        new_chart = Chart(mesh, poles, self._branches(chart, poles, t[:, 2], q))
         q, v, a = self.reexpress(chart, new_chart, q, v, a)
         return Reanchored(new_chart, q, v, a, changed)
 
-    def _new_pole(self, e: int, poles: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """A pole far from the tangents t (3, 3) of element e, close to its neighbour's.
+    def _branches(self, old: Chart, poles: np.ndarray, end_tangents: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Branches of the new chart's conversions that keep every element's end phi where it
+        was: delta_new = delta_old + conv(p_e, old -> new) - conv(p_home, old -> new) at the end
+        tangent (phi in a chart = phi in another + their conversion)."""
+        mesh = self.mesh
+        end_old, end_new = old.end_poles, poles[mesh.end_home]
+        target = old.end_conversions(mesh, q) + conversion(end_tangents, old.poles, poles) - \
+            conversion(end_tangents, end_old, end_new)
+        return target
 
-        Candidates, in order of preference: the pole of the element before e, then e's own, each
-        with the middle tangent removed (a pole normal to the tangent changes the section axes
-        least, and one close to the neighbour's keeps the conversion between them small); the
-        normal of the plane of e's end tangents (when e bends); the reference axis most normal
-        to the middle tangent. The first one that keeps every tangent beyond 60 degrees wins,
-        else the one that keeps them farthest.
-        """
+    def _new_pole(self, e: int, poles: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The pole of the element before e (else e's own), turned away from e's tangents t
+        (3, 3) by the least angle that puts it TARGET_COSINE from the middle tangent: close
+        poles along the rod keep the conversions between them small. If the turned pole still
+        comes near an end tangent (a strongly bent element), the normal of the element's bending
+        plane, else the reference axis most normal to the middle tangent."""
         previous = self._previous[e]
         mid = t[1]
-        candidates = [ref - mid * (mid @ ref) for ref in ((poles[previous],) if previous >= 0 else ()) + (poles[e],)]
-        candidates.append(np.cross(t[0], t[2]))
-        axis = np.eye(3)[np.argmin(np.abs(mid))]
-        candidates.append(axis - mid * (mid @ axis))
-        best, best_worst = None, np.inf
-        for p in candidates:
-            size = np.linalg.norm(p)
-            if size < 0.3:
+        for ref in ((poles[previous],) if previous >= 0 else ()) + (poles[e],):
+            c = float(mid @ ref)
+            if abs(c) <= TARGET_COSINE and np.abs(t @ ref).max() <= REANCHOR_COSINE:
+                return ref.copy()
+            normal = ref - c * mid
+            size = np.linalg.norm(normal)
+            if size < 1e-6:
                 continue
-            p = p / size
-            worst = float(np.abs(t @ p).max())
-            if worst < 0.5:
+            p = np.copysign(TARGET_COSINE, c) * mid + np.sqrt(1.0 - TARGET_COSINE**2) * normal / size
+            if np.abs(t @ p).max() <= REANCHOR_COSINE:
                 return p
-            if worst < best_worst:
-                best, best_worst = p, worst
-        return best
+        # a strongly bent element: the normal of its bending plane is far from all its tangents
+        bend = np.cross(t[0], t[2])
+        if np.linalg.norm(bend) > 0.1:
+            bend /= np.linalg.norm(bend)
+            return np.copysign(1.0, bend @ poles[e]) * bend
+        axis = np.eye(3)[np.argmin(np.abs(mid))]
+        p = axis - mid * (mid @ axis)
+        return p / np.linalg.norm(p)
 
     def reexpress(self, old: Chart, new: Chart, q: np.ndarray, v: np.ndarray | None = None,
                   a: np.ndarray | None = None):

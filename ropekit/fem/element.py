@@ -102,15 +102,17 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
 def _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
     qe, z, grad, hess, hg, f, kk, eps, jac, h4, u, hd, w_a, dw_a, w_b, dw_b = scratch
-    poles, end_poles, converts, end_tangent, end_offset = chart
+    poles, end_poles, converts, end_tangent, branches = chart
     n_q = weights.shape[1]
     for j in range(14):
         qe[j] = q[element_dofs[e, j]]
-    qe[13] += end_offset[e]  # the twist closed into a ring (Rod.twist_turns), a constant
     convert = converts[e]
     if convert:
-        qe[13] += _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, hg[0:3, 0:3],
-                                  w_a, dw_a, w_b, dw_b)
+        raw = _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, hg[0:3, 0:3],
+                              w_a, dw_a, w_b, dw_b)
+        qe[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi  # chart.continued
+    else:
+        qe[13] += branches[e]  # constant: a ring's closed-in twist (Rod.twist_turns) or zero
     f[:] = 0.0
     if with_tangent:
         kk[:, :] = 0.0
@@ -206,8 +208,8 @@ def element_forces(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, wi
     G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3),
     chart = (poles (E, 3) in reference components, end_poles (E, 3) the pole of each end
     node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
-    a_end = end_tangent q_e + e1, end_offset (E,) [rad] a constant added to the end phi) as
-    Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3).
+    a_end = end_tangent q_e + e1, branches (E,) [rad] where each conversion is continued from)
+    as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3).
     """
     kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
     return kernel(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent)

@@ -40,7 +40,7 @@ def chart_z(mesh, chart, points: Points, q: np.ndarray) -> np.ndarray:
     """z (n, 8) at points in the element's chart: point_z with the end phi converted (chart.py)
     and the twist closed into rings added (Rod.twist_turns)."""
     z = point_z(points, q)
-    delta = (chart.end_conversions(mesh, q) + mesh.end_offset)[points.element]
+    delta = chart.end_conversions(mesh, q)[points.element]
     z[:, 6] += points.xi * delta
     z[:, 7] += delta / mesh.element_length[points.element]
     return z

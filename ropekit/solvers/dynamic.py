@@ -215,8 +215,12 @@ class DynamicSolver:
         return new, info
 
     def reanchor(self, state: State) -> tuple[State, int]:
-        """The state in a chart whose poles are far from the node tangents (fem/chart.py): the
-        same physical frames and angular velocities, phi and its rates re-expressed."""
+        """The state with its chart's conversions followed to it and, with the adaptive chart,
+        re-anchored where a pole nears a tangent (fem/chart.py): the same physical frames and
+        angular velocities, phi and its rates re-expressed."""
+        chart = state.chart.follow(self.model.mesh, state.q)
+        if chart is not state.chart:
+            state = replace(state, chart=chart)
         if self.anchoring is None:
             return state, 0
         moved = self.anchoring.reanchor(state.chart, state.q, state.v, state.a)
@@ -356,6 +360,7 @@ class DynamicSolver:
             status, message, _time.perf_counter() - wall, load_factor=np.ones(len(frames)),
             qdot=np.array([f.v for f in frames]), qddot=np.array([f.a for f in frames]), series=series,
             failed_steps=self.failed_steps, poles=np.array([f.chart.poles for f in frames]),
+            branches=np.array([f.chart.branches for f in frames]),
             reanchors=self.reanchors,
         )
 

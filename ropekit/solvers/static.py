@@ -113,6 +113,7 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
     def trajectory(status: str, message: str) -> Trajectory:
         return Trajectory(model, np.array(lams), np.array(states), stats, status, message,
                           time.perf_counter() - start, poles=np.array([c.poles for c in charts]),
+                          branches=np.array([c.branches for c in charts]),
                           reanchors=reanchors)
 
     lam, step = 0.0, 1.0 / settings.load_steps
@@ -132,6 +133,7 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
             continue
         lam, q = target, q_new
         info.pop("residual_vector", None)
+        chart = chart.follow(model.mesh, q)
         if anchoring is not None:
             moved = anchoring.reanchor(chart, q)
             chart, q = moved.chart, moved.q

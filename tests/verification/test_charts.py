@@ -361,3 +361,50 @@ def test_twisted_ring_writhes_and_keeps_its_linking_number(turns, alpha, duratio
     assert traj.status == "completed"
     assert np.abs(tw + wr - turns).max() < 2e-3
     assert wr[-1] > 0.2
+
+
+def test_twisted_rod_with_ends_brought_together_forms_loops():
+    """A straight rod (1 m, 10 mm rubber, E = 1e7 Pa, 24 elements) clamped at both ends; the
+    end clamp turns three times about the rod's axis while it moves 0.6 m towards the other end
+    (smooth keyframes over 2.5 s, then held 0.5 s), with mass damping alpha = 5 1/s and a weak
+    gravity (1 m/s^2) across the axis to break the symmetry: the rod buckles into loops and a
+    plectoneme, its tangent sweeping through every direction.
+
+    SOURCE: the buckling of twisted rods (twist turns into writhe; Thompson & Champneys 1996):
+    once buckled the rod's own twist Tw = 1/(2 pi) int rho1 ds falls below the imposed turns.
+    TOLERANCE: the run completes (the paper's chart needs about a hundred cut-back steps here,
+    printed for comparison); the end clamp ends at its keyframe (1e-9 m); the rod leaves its
+    axis by more than 0.1 m; its twist at the end is below 80% of the three imposed turns.
+    """
+    from scipy.spatial.transform import Rotation
+
+    x = np.linspace(0.0, 1.0, 25)
+    ramp = x * x * (3.0 - 2.0 * x)
+    turns = Rotation.from_rotvec((6.0 * np.pi * ramp)[:, None] * np.array([1.0, 0.0, 0.0])).as_quat()
+    motion = rk.Keyframes(2.5 * x, positions=np.stack([1.0 - 0.6 * ramp, 0 * x, 0 * x], axis=1),
+                          rotations=turns[:, [3, 0, 1, 2]])
+    material = rk.Material.from_moduli(1e7, poisson_ratio=0.4, density=1000.0)
+    rod = rk.Rod("r", rk.Line([0, 0, 0], [1.0, 0, 0], up=[0, 0, 1]), rk.circle(0.01), material, 24)
+
+    def run(chart):
+        model = rk.Model([rod], [rk.Clamp("r", "start"), rk.Clamp("r", "end", motion=motion)],
+                         gravity=[0.0, 0.0, -1.0], damping=rk.Damping(alpha=5.0))
+        return rk.solve_dynamic(model, rk.DynamicSettings(duration=3.0, fps=10, chart=chart,
+                                                          integrator="generalized_alpha", rho_inf=0.8))
+
+    traj = run("adaptive")
+    s = np.linspace(0.0, 1.0, 8 * 24 + 1)
+    fields = traj.sample("r", s)
+    off_axis = max(np.linalg.norm(traj.sample("r", s, frame=k).positions[:, 1:], axis=1).max() for k in range(len(traj)))
+    twist = np.trapezoid(fields.strains[:, 1], s) / (2.0 * np.pi)
+    print(f"\nplectoneme: {len(traj.steps)} steps, {traj.failed_steps} cut back, {traj.reanchors} re-anchorings; "
+          f"largest distance from the axis {off_axis:.3f} m; twist at the end {twist:.2f} of 3 turns")
+    assert traj.status == "completed"
+    np.testing.assert_allclose(fields.positions[-1], [0.4, 0.0, 0.0], atol=1e-9)
+    assert off_axis > 0.1
+    assert twist < 0.8 * 3.0
+    try:
+        paper = run("euler321")
+        print(f"the paper's chart: {len(paper.steps)} steps, {paper.failed_steps} cut back")
+    except rk.ConvergenceError as exc:
+        print(f"the paper's chart fails: {exc}")
