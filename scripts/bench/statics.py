@@ -21,6 +21,7 @@ import scipy.sparse.linalg as spla
 
 import ropekit as rk
 from ropekit.constraints import reduce
+from ropekit.fem.chart import Chart
 from ropekit.fem.element import element_forces
 from ropekit.solvers.linear import ReducedSystem
 from ropekit.solvers.static import StaticProblem
@@ -83,6 +84,10 @@ def iteration_cost(elements: int, repeat: int) -> dict:
         r, k = problem.assembler.force_and_tangent(q)
         return spla.spsolve((zt @ k @ z).tocsc(), -(zt @ r))
 
+    # a chart in which every element has its own pole, so every element converts its end phi
+    poles = np.array([[np.sin(0.3 * e), 0.2, np.cos(0.3 * e)] for e in range(elements)])
+    converting = Chart(model.mesh, poles)
+    t_converting = best_of(lambda: problem.residual_and_tangent(q, 1.0, converting), repeat)
     t_assemble = best_of(lambda: problem.residual_and_tangent(q, 1.0), repeat)
     t_iter = best_of(iteration, repeat)
     t_sparse = best_of(sparse_iteration, repeat)
@@ -93,6 +98,7 @@ def iteration_cost(elements: int, repeat: int) -> dict:
         "unknowns": int(z.shape[1]),
         "seconds_per_iteration": t_iter,
         "seconds_assembly": t_assemble,
+        "seconds_assembly_every_element_converting": t_converting,
         "baseline_scipy_sparse_seconds": t_sparse,
         "baseline_fd_tangent_seconds": t_fd + (t_iter - t_assemble),
         "speedup_vs_scipy_sparse": t_sparse / t_iter,

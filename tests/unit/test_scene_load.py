@@ -101,6 +101,18 @@ def test_analysis_and_output_settings():
     assert [(p.rod, p.at, p.s) for p in scene.output.probes] == [("rope", "end", 1.0), ("rope", 0.25, 0.25)]
 
 
+def test_chart_and_twisted_rings():
+    doc = base()
+    doc["analysis"] = {"chart": "euler321"}
+    assert scene_from_dict(doc).analysis.settings.chart == "euler321"
+    assert scene_from_dict(base()).analysis.settings.chart == "adaptive"
+    rope(doc)["centerline"] = {"kind": "circle", "center": [0, 0, 0], "radius": 0.2, "normal": [0, 0, 1],
+                               "start_direction": [1, 0, 0]}
+    rope(doc)["twist_turns"] = -2
+    doc["constraints"], doc["loads"] = [], []
+    assert scene_from_dict(doc).model.rods[0].twist_turns == -2
+
+
 def test_degrees_become_radians():
     doc = base()
     rope(doc)["centerline"] = {"kind": "arc", "start": [0, 0, 0], "tangent": [1, 0, 0], "normal": [0, 0, 1],
@@ -347,6 +359,10 @@ BAD = [
     (lambda d: d.update(analysis={"kind": "dynamc"}), "analysis.kind",
      r"unknown kind 'dynamc' \(did you mean 'dynamic'\?\); valid: 'static', 'dynamic'$"),
     (lambda d: d.update(analysis={"load_steps": 0}), "analysis.load_steps", r"must be an integer"),
+    (lambda d: d.update(analysis={"chart": "euler"}), "analysis.chart",
+     r"unknown chart 'euler' \(did you mean 'euler321'\?\); valid: 'adaptive', 'euler321'$"),
+    (lambda d: rope(d).update(twist_turns=2), "rods.rope.twist_turns", r"needs a closed centerline"),
+    (lambda d: rope(d).update(twist_turns=1.5), "rods.rope.twist_turns", r"expected an integer, got"),
     (lambda d: d.update(analysis={"tolerance": -1e-9}), "analysis.tolerance", r"must be a positive number"),
     (lambda d: d.update(analysis={"tolerence": 1e-9}), "analysis",
      r"unknown key 'tolerence' \(did you mean 'tolerance'\?\)"),
