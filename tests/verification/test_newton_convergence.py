@@ -61,20 +61,21 @@ def test_static_solver_residual_histories(name):
     assert result.status == "completed"
 
 
-def _newton_decrements(model, q_start, iterations=9):
+def _newton_decrements(model, q_start, iterations=9, chart=None):
     """Plain Newton (full steps, no line search) at full load from q_start, on the reduced
-    unknowns q = q_p + Z y; returns the Newton decrements sqrt(|r . K^-1 r|) per iteration."""
-    red = reduce(model, 1.0)
+    unknowns q = q_p + Z y, in `chart`; returns the Newton decrements sqrt(|r . K^-1 r|) per
+    iteration."""
+    red = reduce(model, 1.0, chart=chart)
     z = red.basis
     zt = z.T.tocsr()
     assembler, dead, moments = Assembler(model.mesh), dead_load_vector(model), MomentLoads(model)
     q = red.particular + z @ (zt @ (q_start - red.particular))
     out = []
     for _ in range(iterations):
-        f, k = assembler.force_and_tangent(q)
+        f, k = assembler.force_and_tangent(q, chart)
         r = f - dead
         if moments:
-            fm, km = moments.evaluate(q)
+            fm, km = moments.evaluate(q, chart=chart)
             r, k = r - fm, k - km
         rr = zt @ r
         dy = spla.spsolve((zt @ k @ z).tocsc(), -rr)
@@ -83,11 +84,28 @@ def _newton_decrements(model, q_start, iterations=9):
     return np.array(out)
 
 
+def _converting_chart(model, q):
+    """q re-expressed in a chart with a different pole in every element (all but the last
+    then convert their end phi), each far from the element's tangents at q."""
+    from ropekit.fem.chart import Anchoring, Chart
+
+    n = model.mesh.element_count
+    angle = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    raw = np.stack([0.5 * np.cos(angle), 0.5 * np.sin(angle), np.ones(n)], axis=1)
+    anchoring = Anchoring(model)
+    t = anchoring.tangents(q)[:, 1]
+    chart = Chart(model.mesh, raw - 0.5 * t * np.sum(t * raw, axis=1)[:, None])
+    return chart, anchoring.reexpress(model.mesh.reference_chart, chart, q)[0]
+
+
+@pytest.mark.parametrize("chart", ["paper", "converting"])
 @pytest.mark.parametrize("name", CASES)
-def test_newton_decrement_converges_quadratically(name):
+def test_newton_decrement_converges_quadratically(name, chart):
     """Plain Newton from the converged half-load state to full load: the Newton decrement
     lambda_k = sqrt(r_k . K_k^-1 r_k) (the energy norm of the step, invariant to the units and
-    scaling of the unknowns) falls quadratically once it is small.
+    scaling of the unknowns) falls quadratically once it is small. In the paper's chart, and in
+    one where every element has its own pole, so the chain rule through every conversion
+    (fem/chart.py) is part of the tangent.
 
     SOURCE: Newton's theorem: with an exact tangent lambda_{k+1} <= C lambda_k^2 near the
     solution; with an approximate tangent only lambda_{k+1} <= rho lambda_k.
@@ -97,10 +115,13 @@ def test_newton_decrement_converges_quadratically(name):
     above the floor. C = 1e3 in units of lambda_0 is generous for these O(1)-rotation cases.
     """
     model = _case(name)
-    half = rk.solve_static(model, rk.StaticSettings(load_steps=2)).q[1]
-    lam = _newton_decrements(model, half)
+    half = rk.solve_static(model, rk.StaticSettings(load_steps=2, chart="euler321")).q[1]
+    frames = None
+    if chart == "converting":
+        frames, half = _converting_chart(model, half)
+    lam = _newton_decrements(model, half, chart=frames)
     lam = lam / lam[0]
-    print(f"\n{name}: lambda_k / lambda_0 = " + " ".join(f"{x:.1e}" for x in lam))
+    print(f"\n{name}, {chart} chart: lambda_k / lambda_0 = " + " ".join(f"{x:.1e}" for x in lam))
     print("   lambda_{k+1} / lambda_k^2 = " + " ".join(f"{x:.1e}" for x in lam[1:] / lam[:-1] ** 2))
     final = [(a, b) for a, b in itertools.pairwise(lam) if a <= 1e-2 and b >= 1e-12]
     assert len(final) >= 2, "too few iterations above round-off to judge the rate"
