@@ -152,9 +152,27 @@ class ReducedOperator:
         _apply(self.indptr, self.indices, self.data, y, out)
         return out
 
+    def fits(self, extra: sp.coo_matrix | None) -> bool:
+        """Whether Z^T extra Z stays inside the band of the element blocks (point-moment
+        stiffness does; contact between far-apart parts of the rods does not)."""
+        if extra is None:
+            return True
+        if not hasattr(self, "_reach"):
+            counts = np.diff(self.indptr)
+            lo = np.full(self.n, np.iinfo(np.int64).max)
+            hi = np.full(self.n, -1)
+            rows = np.repeat(np.arange(self.n), counts)
+            np.minimum.at(lo, rows, self.indices)
+            np.maximum.at(hi, rows, self.indices)
+            self._reach = (lo, hi, counts > 0)
+        lo, hi, used = self._reach
+        keep = used[extra.row] & used[extra.col]
+        r, c = extra.row[keep], extra.col[keep]
+        return bool(np.all(hi[r] - lo[c] <= self.upper) and np.all(lo[r] - hi[c] >= -self.lower))
+
     def reduce_banded(self, matrix: BlockMatrix) -> np.ndarray:
         """Z^T A Z in LAPACK banded layout, (lower + upper + 1, m); extra entries must stay in
-        the band (checked)."""
+        the band (`fits`)."""
         ab = np.zeros((self.lower + self.upper + 1, self.m))
         _reduce_banded(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, ab)
         if matrix.extra is not None:

@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import ModelError
+from .colliders import Collider, ContactSettings
 from .motion import Motion
 from .rod import Rod
 
@@ -160,9 +161,15 @@ class Model:
     gravity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     name: str = "scene"
     damping: Damping = field(default_factory=Damping)
+    colliders: tuple = ()
+    contact: ContactSettings | None = None  # None: no contact unless colliders or self_contact ask
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rods", tuple(self.rods))
+        object.__setattr__(self, "colliders", tuple(self.colliders))
+        for c in self.colliders:
+            if not isinstance(c, Collider):
+                raise ModelError(f"colliders must be Plane, Sphere, Capsule, Box or MeshCollider, got {c!r}")
         object.__setattr__(self, "constraints", tuple(self.constraints))
         object.__setattr__(self, "loads", tuple(self.loads))
         object.__setattr__(self, "gravity", _vec3(self.gravity, "gravity"))
@@ -198,6 +205,23 @@ class Model:
         from ..constraints import ConstraintSystem
 
         return ConstraintSystem(self)
+
+    @property
+    def has_contact(self) -> bool:
+        """Whether anything can touch: colliders, several rods, or a self-contacting rod, with
+        contact not switched off (contact = None means on when colliders or self contact ask;
+        rods touching each other need contact settings)."""
+        return bool(self.colliders) or any(r.self_contact for r in self.rods) or \
+            (self.contact is not None and len(self.rods) > 1)
+
+    @cached_property
+    def contact_system(self):
+        """The contact geometry and barrier (contact.py), built once; None without contact."""
+        if not self.has_contact:
+            return None
+        from ..contact import ContactSystem
+
+        return ContactSystem(self)
 
     @cached_property
     def mesh(self):

@@ -19,7 +19,10 @@ class Rod:
 
     `twist_turns` (closed rods only): whole turns of twist closed into the ring, its linking
     number relative to the reference frames; the closing element adds 2 pi twist_turns to the
-    roll it reads at its end (the ring's phi goes once around by that much)."""
+    roll it reads at its end (the ring's phi goes once around by that much).
+    `self_contact`: the rod may not pass through itself (contact.py; other rods and colliders
+    are always contacts); `contact_radius` [m]: its thickness for contact (default: the
+    radius of the circle bounding the section)."""
 
     name: str
     centerline: Centerline
@@ -27,6 +30,8 @@ class Rod:
     material: Material
     elements: int
     twist_turns: int = 0
+    self_contact: bool = False
+    contact_radius: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.elements, (int, np.integer)) or isinstance(self.elements, bool) or self.elements < 1:
@@ -35,9 +40,20 @@ class Rod:
             raise ModelError(f"rod {self.name!r}: a closed rod needs at least 3 elements, got {self.elements}")
         if not isinstance(self.twist_turns, (int, np.integer)) or isinstance(self.twist_turns, bool):
             raise ModelError(f"rod {self.name!r}: twist_turns must be a whole number, got {self.twist_turns!r}")
+        if not isinstance(self.self_contact, bool):
+            raise ModelError(f"rod {self.name!r}: self_contact must be true or false, got {self.self_contact!r}")
+        if self.contact_radius is not None and not (
+                isinstance(self.contact_radius, (int, float)) and math.isfinite(self.contact_radius)
+                and self.contact_radius > 0):
+            raise ModelError(f"rod {self.name!r}: contact_radius must be a positive number, got {self.contact_radius!r}")
         if self.twist_turns and not self.closed:
             raise ModelError(f"rod {self.name!r}: twist_turns needs a closed centerline (an open rod is "
                              "twisted through its supports)")
+
+    @property
+    def thickness(self) -> float:
+        """Contact radius [m]."""
+        return self.contact_radius if self.contact_radius is not None else self.section.radius
 
     @property
     def length(self) -> float:

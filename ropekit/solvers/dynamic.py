@@ -145,11 +145,14 @@ class DynamicSolver:
         return state.energy
 
     def _energies(self, state: State) -> dict[str, float]:
-        return {
+        out = {
             "kinetic": float(0.5 * state.v @ (self.mass @ state.v)),
             "strain": self.assembler.energy(state.q, state.chart),
             "gravity": float(self.gravity_offset - self.gravity_force @ state.q),
         }
+        if self.problem.contact is not None:
+            out["contact"] = self.problem.contact.energy(state.q)
+        return out
 
     # ---------------------------------------------------------------- the step
     def damping_matrix(self, q: np.ndarray, chart: Chart):
@@ -199,10 +202,16 @@ class DynamicSolver:
         # the acceleration term would carry Newmark's undamped high-frequency noise into the
         # guess (measured on the rotor: 10x more failed steps, 5 instead of 3 iterations)
         guess = q0 + dt * v0
+        contact = self.problem.contact
+        if contact is not None:  # the guess must not pass through anything either
+            free = contact.step_limit(q0, guess - q0)
+            if free < 1.0:
+                guess = q0 + free * (guess - q0)
         q1, info = solve_reduced(
             lambda x: balance(x, True), lambda x: balance(x, False)[0], reduction, guess,
             self.settings, lambda x: scale, where=f"t = {t1:.6g} s (dt = {dt:.3g} s)",
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
+            step_limit=None if contact is None else contact.step_limit,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)
@@ -275,6 +284,8 @@ class DynamicSolver:
                 frames = rod.centerline.evaluate(rod.node_s).frames
                 dofs = np.array([mesh.node_dofs(i, j) for j in range(rod.node_count)])
                 v[dofs[:, 0:3]] = frames @ np.asarray(s.initial_velocity, dtype=float)
+        if self.problem.contact is not None:
+            self.problem.contact.check(q)
         return self.balanced_state(q, v, 0.0, chart)
 
     def balanced_state(self, q: np.ndarray, v: np.ndarray, t: float, chart: Chart) -> State:

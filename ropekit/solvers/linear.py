@@ -86,7 +86,7 @@ class ReducedSystem:
         op = self.operator
         if op.m == 0:
             return np.zeros(0)
-        if isinstance(matrix, BlockMatrix) and op.banded:
+        if isinstance(matrix, BlockMatrix) and op.banded and op.fits(matrix.extra):
             return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)
         if self._zt is None:
             self._zt = self.basis.T.tocsr()

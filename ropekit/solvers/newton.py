@@ -68,14 +68,15 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
-                  floor: float = 0.0):
+                  floor: float = 0.0, step_limit: Callable | None = None):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
     `settings` provides max_iterations, residual_tolerance, increment_tolerance, line_search;
     `element_dofs` (E, 14) lets tangents given as element blocks be reduced without assembly.
     `floor` is the residual's round-off level (see `residual_floor`): a tolerance below it would
-    never be met.
+    never be met. `step_limit(q, dq)` (contact) gives a collision-free fraction of a step;
+    every step is cut to it before the line search.
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -109,6 +110,10 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         if not np.all(np.isfinite(dy)):
             raise ConvergenceError(f"singular tangent at {where}")
         dq = system.expand(dy)
+        if step_limit is not None:
+            free = step_limit(q, dq)
+            if free < 1.0:
+                dq = free * dq
         if settings.line_search:
             alpha, evaluated = line_search(residual_and_tangent, residual, system, q, dq, norm)
         else:

@@ -52,6 +52,7 @@ class StaticProblem:
         self.assembler = Assembler(model.mesh)
         self.dead = dead_load_vector(model)
         self.moments = MomentLoads(model)
+        self.contact = model.contact_system  # None without contact
 
     def residual(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> np.ndarray:
         """Internal minus external force (ndof,) at q in `chart` (default: the reference
@@ -59,6 +60,8 @@ class StaticProblem:
         r = self.assembler.force(q, chart) - lam * self.dead
         if self.moments:
             r -= lam * self.moments.evaluate(q, with_jacobian=False, chart=chart)[0]
+        if self.contact is not None:
+            r += self.contact.force_and_stiffness(q, tangent=False)[0]
         return r
 
     def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None):
@@ -66,10 +69,17 @@ class StaticProblem:
         stiffness as extra entries) at q in `chart` and load factor lam."""
         f, k = self.assembler.force_and_blocks(q, chart)
         r = f - lam * self.dead
+        extra = None
         if self.moments:
             fm, km = self.moments.evaluate(q, chart=chart)
             r -= lam * fm
-            k.extra = (-lam * km).tocoo()
+            extra = -lam * km
+        if self.contact is not None:
+            fc, kc = self.contact.force_and_stiffness(q)
+            r += fc
+            extra = kc if extra is None else extra + kc
+        if extra is not None:
+            k.extra = extra.tocoo()
         return r, k
 
     def load_norm(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> float:
@@ -89,6 +99,7 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
         lambda x: problem.residual(x, lam, chart),
         red, q, settings, lambda x: problem.load_norm(x, lam, chart), where=f"load factor {lam:.6g}",
         element_dofs=problem.model.mesh.element_dofs, floor=residual_floor(problem.model.mesh),
+        step_limit=None if problem.contact is None else problem.contact.step_limit,
     )
 
 
@@ -106,6 +117,8 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
     q = model.mesh.rest_state.copy()
     chart = model.mesh.reference_chart
     anchoring = Anchoring(model) if settings.chart == "adaptive" else None
+    if problem.contact is not None:
+        problem.contact.check(q)
     lams, states, charts = [0.0], [q.copy()], [chart]
     stats = [{"load_factor": 0.0, "iterations": 0, "residuals": []}]
     reanchors = 0

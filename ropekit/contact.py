@@ -1,0 +1,266 @@
+"""Contact that never interpenetrates: a barrier on the gaps and a collision-free line search.
+
+Each element is sampled into `segments` straight sub-segments. Sample positions are linear in
+the unknowns (r = R + T0^T H q, DESIGN.md "Contact"): V = V0 + J q with a constant sparse J
+(3 n_v x ndof), so gradients map back as J^T g and Hessians as J^T H J exactly.
+
+The Incremental Potential Contact barrier (Li et al. 2020) of the IPC Toolkit (`ipctk`) acts on
+the distances between those segments and the colliders' triangles, less the thicknesses:
+
+- rods against colliders: minimum distance = the rods' contact radius r;
+- rods against rods and a rod against itself (`Rod.self_contact`; neighbours along the rod
+  within 2.5 thicknesses of arc length excluded): minimum distance 2 r;
+
+each a separate ipctk collision mesh, as a minimum distance is one number per mesh. The barrier
+is zero beyond a gap `dhat` and grows without bound as a gap closes, so its energy added to
+the elastic energy keeps contacts apart; the continuous collision check (`step_limit`) caps
+every Newton step at the largest collision-free fraction, so no iterate ever passes through.
+Colliders are static here (their motion is refused when the model is built).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import ModelError
+from .model.colliders import ContactSettings
+
+NEIGHBOUR_THICKNESSES = 2.5
+"""Sample points closer than this many thicknesses along the same rod never contact each other
+(they are neighbours on the centerline, not two strands touching)."""
+
+
+class ContactState(NamedTuple):
+    """What contact looks like at a state: active pairs, smallest gap [m] (inf when none is
+    near), total contact force [N] and the barrier energy [J]."""
+
+    pairs: int
+    min_gap: float
+    force: float
+    energy: float
+
+
+class _Part:
+    """One ipctk collision mesh: rod samples (and collider triangles), a minimum distance."""
+
+    def __init__(self, ipctk, rest: np.ndarray, edges: np.ndarray, faces: np.ndarray, fixed: np.ndarray,
+                 dmin: float, dhat: float, collide) -> None:
+        self.mesh = ipctk.CollisionMesh(np.asfortranarray(rest), np.asfortranarray(edges, dtype=np.int32),
+                                        np.asfortranarray(faces, dtype=np.int32))
+        if collide is not None:
+            self.mesh.can_collide = collide
+        self.fixed = fixed  # positions of the non-rod vertices (n, 3)
+        self.dmin, self.dhat = dmin, dhat
+        self.collisions = ipctk.NormalCollisions()
+
+    def vertices(self, rods: np.ndarray) -> np.ndarray:
+        return np.asfortranarray(np.vstack([rods, self.fixed]) if len(self.fixed) else rods)
+
+
+class ContactSystem:
+    """The contact geometry of a model and its barrier, built once; evaluated at states q."""
+
+    def __init__(self, model) -> None:
+        import ipctk
+
+        self._ipctk = ipctk
+        self.model = model
+        settings = model.contact or ContactSettings()
+        self.settings = settings
+        for collider in model.colliders:
+            if collider.motion is not None:
+                raise ModelError("animated colliders are not supported yet: give the collider no motion")
+        mesh = model.mesh
+        elements, xis, rod_of, edges = [], [], [], []
+        count = 0
+        for i, rod in enumerate(model.rods):
+            k = settings.segments
+            e = np.repeat(np.arange(rod.elements), k) + mesh.element_offset[i]
+            xi = np.tile(np.arange(k) / k, rod.elements)
+            if not rod.closed:
+                e, xi = np.append(e, e[-1]), np.append(xi, 1.0)
+            n = len(e)
+            idx = count + np.arange(n)
+            edges.append(np.stack([idx, np.roll(idx, -1)], 1) if rod.closed else np.stack([idx[:-1], idx[1:]], 1))
+            elements.append(e)
+            xis.append(xi)
+            rod_of.append(np.full(n, i))
+            count += n
+        pts = mesh.points(np.concatenate(elements), np.concatenate(xis))
+        self.vertex_rod = np.concatenate(rod_of)
+        self.rest = pts.positions
+        self.edges = np.concatenate(edges)
+        # r = R + T0^T H q_e: three rows per sample point over its element's 14 unknowns
+        local = np.einsum("nji,njk->nik", pts.frames, pts.H)  # (n, 3, 14)
+        rows = np.repeat(3 * np.arange(count)[:, None] + np.arange(3), 14, axis=1).ravel()
+        cols = np.repeat(pts.dofs[:, None, :], 3, axis=1).reshape(count, -1).ravel()
+        self.J = sp.csr_matrix((local.ravel(), (rows, cols)), shape=(3 * count, mesh.dof_count))
+        self.JT = self.J.T.tocsr()
+
+        thickness = settings.thickness or max(rod.thickness for rod in model.rods)
+        self.thickness = thickness
+        self.dhat = settings.dhat or 0.01 * thickness
+        self.stiffness = settings.stiffness or self._default_stiffness(pts)
+        self.barrier = ipctk.BarrierPotential(self.dhat, self.stiffness)
+        # additive CCD (Li et al. 2021): conservative, returns 90% of the time of impact, and is
+        # orders of magnitude faster here than the exact Tight-Inclusion test on the near-parallel
+        # segment-triangle pairs of a rope lying on a surface (measured 0.3 ms against 3 s)
+        self._ccd = ipctk.AdditiveCCD(conservative_rescaling=0.9)
+        self.parts = []
+        size = float(np.ptp(self.rest, axis=0).max()) or 1.0
+        if model.colliders:
+            surfaces = [c.surface(size) for c in model.colliders]
+            verts, faces, offset = [], [], count
+            for v, f in surfaces:
+                verts.append(v)
+                faces.append(f + offset)
+                offset += len(v)
+            faces = np.concatenate(faces)
+            face_edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+            patch = np.concatenate([np.zeros(count), np.ones(offset - count)]).astype(np.int32)
+            fixed = np.concatenate(verts)
+            self.parts.append(_Part(ipctk, np.vstack([self.rest, fixed]),
+                                    np.vstack([self.edges, np.unique(face_edges, axis=0)]), faces, fixed,
+                                    thickness, self.dhat, ipctk.make_vertex_patches_filter(patch)))
+        rod_pairs = len(model.rods) > 1 and model.contact is not None
+        if rod_pairs or any(r.self_contact for r in model.rods):
+            self.parts.append(_Part(ipctk, self.rest, self.edges, np.zeros((0, 3), dtype=np.int32), np.zeros((0, 3)),
+                                    2.0 * thickness, self.dhat, self._rod_filter(model, pts, rod_pairs)))
+
+    # ------------------------------------------------------------------ setup
+    def _default_stiffness(self, pts) -> float:
+        """A barrier stiffness whose force on one sample point at a gap of dhat / 2 is 100 times
+        the weight that point carries (or, without gravity, of 1 g): stiff enough to hold the
+        rods within dhat of their contacts, soft enough for Newton at their scale."""
+        import ipctk
+
+        model = self.model
+        mesh = model.mesh
+        length = mesh.element_length[pts.element] / self.settings.segments
+        weight = float(np.max(mesh.mass_per_length[pts.element] * length)) * max(np.linalg.norm(model.gravity), 9.81)
+        # measure the unit barrier's force on a point half dhat outside the minimum distance
+        # of a triangle (the barrier acts on squared distances, so do not guess its form)
+        dmin = self.thickness
+        unit = ipctk.BarrierPotential(self.dhat, 1.0)
+        probe = ipctk.CollisionMesh(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
+                                              [0.25, 0.25, dmin + 0.5 * self.dhat]]),
+                                    np.array([[0, 1], [1, 2], [2, 0]], dtype=np.int32),
+                                    np.array([[0, 1, 2]], dtype=np.int32))
+        x = np.asfortranarray(probe.rest_positions)
+        c = ipctk.NormalCollisions()
+        c.build(probe, x, self.dhat, dmin=dmin)
+        force = float(np.abs(unit.gradient(c, probe, x)).max()) if len(c) else 0.0
+        return 100.0 * weight / force if force > 0 else 1.0
+
+    def _rod_filter(self, model, pts, rod_pairs: bool):
+        """Which sample vertices may touch: different rods (when rods contact each other), or the
+        same self-contacting rod beyond NEIGHBOUR_THICKNESSES of arc length."""
+        ipctk = self._ipctk
+        rods = self.vertex_rod
+        n = len(rods)
+        allowed = ipctk.make_vertex_patches_filter(rods.astype(np.int32)) if rod_pairs else None
+        selfish = [i for i, rod in enumerate(model.rods) if rod.self_contact]
+        if not selfish:
+            return allowed
+        near = {}
+        reach = NEIGHBOUR_THICKNESSES * self.thickness
+        for i in selfish:
+            idx = np.flatnonzero(rods == i)
+            s = pts.s[idx]
+            length = model.rods[i].length
+            for a in range(len(idx)):
+                gap = np.abs(s[a + 1:] - s[a])
+                if model.rods[i].closed:
+                    gap = np.minimum(gap, length - gap)
+                for b in np.flatnonzero(gap <= reach) + a + 1:
+                    near[(int(idx[a]), int(idx[b]))] = False
+        own = np.where(np.isin(rods, selfish), rods, -1 - np.arange(n)).astype(np.int32)
+        same_selfish_rod = ~ipctk.make_vertex_patches_filter(own)  # pairs inside one self-contacting rod
+        self_ok = same_selfish_rod & ipctk.make_sparse_filter(near, True)
+        return self_ok if allowed is None else (allowed | self_ok)
+
+    # ------------------------------------------------------------------ evaluation
+    def vertices(self, q: np.ndarray) -> np.ndarray:
+        """Sample positions (n_v, 3) [m] at q."""
+        return self.rest + (self.J @ q).reshape(-1, 3)
+
+    def _active(self, part: _Part, x: np.ndarray) -> None:
+        part.collisions.build(part.mesh, x, part.dhat, dmin=part.dmin)
+
+    def energy(self, q: np.ndarray) -> float:
+        """Barrier energy [J] at q (inf where a gap is closed)."""
+        v = self.vertices(q)
+        total = 0.0
+        for part in self.parts:
+            x = part.vertices(v)
+            self._active(part, x)
+            if len(part.collisions):
+                total += float(self.barrier(part.collisions, part.mesh, x))
+        return total
+
+    def force_and_stiffness(self, q: np.ndarray, tangent: bool = True):
+        """Generalized barrier force dB/dq (ndof,) and its Hessian (CSR, projected part by part
+        onto positive semi-definite blocks as IPC does), at q."""
+        v = self.vertices(q)
+        n = 3 * len(v)
+        g = np.zeros(n)
+        h = None
+        for part in self.parts:
+            x = part.vertices(v)
+            self._active(part, x)
+            if not len(part.collisions):
+                continue
+            g += self.barrier.gradient(part.collisions, part.mesh, x)[:n]
+            if tangent:
+                hp = self.barrier.hessian(part.collisions, part.mesh, x, self._ipctk.PSDProjectionMethod.CLAMP)
+                hp = hp.tocsr()[:n, :n]
+                h = hp if h is None else h + hp
+        force = self.JT @ g
+        if not tangent:
+            return force, None
+        if h is None:
+            return force, sp.csr_matrix((self.J.shape[1], self.J.shape[1]))
+        return force, (self.JT @ h @ self.J).tocsr()
+
+    def step_limit(self, q: np.ndarray, dq: np.ndarray) -> float:
+        """A fraction of the step q -> q + dq that keeps every gap open (conservative continuous
+        collision detection along the straight path: 90% of the time of impact), in [0, 1]."""
+        v0, v1 = self.vertices(q), self.vertices(q + dq)
+        alpha = 1.0
+        for part in self.parts:
+            a = self._ipctk.compute_collision_free_stepsize(part.mesh, part.vertices(v0), part.vertices(v1),
+                                                            min_distance=part.dmin, narrow_phase_ccd=self._ccd)
+            alpha = min(alpha, float(a))
+        return alpha
+
+    def check(self, q: np.ndarray, where: str = "the start") -> None:
+        """Raise ModelError if a gap is closed at q (e.g. a rod placed inside a collider)."""
+        v = self.vertices(q)
+        for part in self.parts:
+            x = part.vertices(v)
+            self._active(part, x)
+            if len(part.collisions) and not np.isfinite(self.barrier(part.collisions, part.mesh, x)):
+                gap = np.sqrt(part.collisions.compute_minimum_distance(part.mesh, x))
+                what = "a collider" if len(part.fixed) else "another rod or itself"
+                raise ModelError(f"at {where} a rod is {gap:.3g} m from {what}, closer than the contact "
+                                 f"thickness {part.dmin:.3g} m (interpenetrating)")
+
+    def state(self, q: np.ndarray) -> ContactState:
+        """Active pairs, smallest gap, total contact force and barrier energy at q."""
+        v = self.vertices(q)
+        pairs, gap, energy = 0, np.inf, 0.0
+        g = np.zeros(3 * len(v))
+        for part in self.parts:
+            x = part.vertices(v)
+            self._active(part, x)
+            if not len(part.collisions):
+                continue
+            pairs += len(part.collisions)
+            gap = min(gap, float(np.sqrt(part.collisions.compute_minimum_distance(part.mesh, x))) - part.dmin)
+            energy += float(self.barrier(part.collisions, part.mesh, x))
+            g += self.barrier.gradient(part.collisions, part.mesh, x)[: len(g)]
+        force = float(np.linalg.norm(g.reshape(-1, 3), axis=1).sum())
+        return ContactState(pairs, gap, force, energy)
