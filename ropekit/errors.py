@@ -50,3 +50,17 @@ class UsdError(ModelError):
 
 class ResultError(ModelError):
     """A run folder that cannot be read back: a missing or damaged result.npz or scene.json."""
+
+
+class PreviewError(ModelError):
+    """Preview options that cannot be rendered: an unknown option value, a bad size, colour,
+    camera or frame, or an output folder that is not a preview folder."""
+
+
+class RenderError(RopekitError, RuntimeError):
+    """Rendering that cannot run on this machine: no working OpenGL, or pyvista or imageio
+    missing."""
+
+
+class RunLogError(ResultError):
+    """An MCAP run log that cannot be read back: missing, truncated or damaged."""

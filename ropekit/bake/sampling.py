@@ -25,6 +25,7 @@ class RodSamples(NamedTuple):
     positions: np.ndarray  # (T, n, 3) centerline [m]
     frames: np.ndarray  # (T, n, 3, 3) rows i1, i2, i3
     strains: np.ndarray  # (T, n, 4) e, rho1 - k1, rho2 - k2, rho3 - k3 [-, 1/m]
+    moments: np.ndarray | None = None  # (T, n, 3) M1, M2, M3 [N m], deformed frame
 
     @property
     def tangents(self) -> np.ndarray:
@@ -64,9 +65,11 @@ def sample_rod(trajectory, rod: str, per_element: int = 4, frames: Sequence[int]
     positions = np.stack([f.positions for f in fields])
     rotations = np.stack([f.frames for f in fields])
     strains = np.stack([f.strains for f in fields])
+    moments = np.stack([f.moments for f in fields])
     if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(rotations))):
         raise BakeError(f"rod {rod!r}: the result holds non-finite positions or frames")
-    return RodSamples(rod, r.closed, r.length, s, np.full(len(s), r.section.radius), positions, rotations, strains)
+    return RodSamples(rod, r.closed, r.length, s, np.full(len(s), r.section.radius), positions, rotations, strains,
+                      moments)
 
 
 def bezier_points(samples: RodSamples, positions: np.ndarray | None = None,
