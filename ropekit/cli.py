@@ -1,5 +1,5 @@
-"""The `ropekit` command line: `ropekit run SCENE.toml`, `ropekit check SCENE.toml` and
-`ropekit bake RESULT_DIR`.
+"""The `ropekit` command line: `ropekit run SCENE.toml`, `ropekit check SCENE.toml`,
+`ropekit bake RESULT_DIR`, `ropekit preview RESULT_DIR` and `ropekit log RESULT_DIR`.
 
 Exit status: 0 on success, 2 for bad input (a scene or model that cannot be built, or a usage
 error), 1 when the solver fails (after writing the converged steps) or the outputs cannot be
@@ -9,9 +9,11 @@ written. Errors are one line on stderr, "ropekit: error: ...".
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 
 from . import __version__
 from .bake.options import CURVE_KINDS, STAGE_FORMATS
@@ -34,13 +36,71 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("-o", "--output", metavar="DIR", help="output folder (default: the scene's output.dir)")
     run.add_argument("-q", "--quiet", action="store_true",
                      help="print nothing but errors (no progress of dynamic runs on stderr)")
+    run.add_argument("--mcap", action=argparse.BooleanOptionalAction, default=None,
+                     help="write the run log DIR/run.mcap (default: the scene's [output] mcap, true)")
+    run.add_argument("--preview", action=argparse.BooleanOptionalAction, default=None,
+                     help="render a preview into DIR/preview (default: the scene's [output] preview)")
     run.set_defaults(handler=_run)
 
     check = commands.add_parser("check", help="check a scene file without solving it")
     check.add_argument("scene", metavar="SCENE.toml", help="the scene file")
     check.set_defaults(handler=_check)
     _bake_parser(commands)
+    _preview_parser(commands)
+    log = commands.add_parser("log", help="list the channels and metadata of a run log (run.mcap)")
+    log.add_argument("path", metavar="RESULT_DIR|FILE.mcap", help="a run folder or an MCAP file")
+    log.set_defaults(handler=_log)
     return parser
+
+
+def _numbers(count: int):
+    """An argparse type: `count` comma-separated numbers, e.g. 1,0.5,0."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count:
+            raise argparse.ArgumentTypeError(f"expected {count} comma-separated numbers, got {text!r}")
+        return values
+
+    return parse
+
+
+def _preview_parser(commands) -> None:
+    from .preview.options import FIELDS, MODES, MOVIE_FORMATS
+
+    preview = commands.add_parser(
+        "preview", help="render PNG frames and a movie of an earlier run, off screen",
+        description="Render the result of `ropekit run` off screen (no display or GPU needed). Options default "
+                    "to the scene's [output.render] settings.")
+    preview.add_argument("result", metavar="RESULT_DIR", help="the output folder of `ropekit run`")
+    preview.add_argument("-o", "--output", metavar="DIR", help="the preview folder (default: RESULT_DIR/preview)")
+    preview.add_argument("--fps", type=float, metavar="FPS", help="frames per second (default: the run's)")
+    preview.add_argument("--width", type=int, metavar="PX", help="image width in pixels")
+    preview.add_argument("--height", type=int, metavar="PX", help="image height in pixels")
+    preview.add_argument("--movie", choices=MOVIE_FORMATS, help="the movie next to the frames")
+    preview.add_argument("--frames", action=argparse.BooleanOptionalAction, default=None,
+                         help="write every frame as a PNG")
+    preview.add_argument("--mode", choices=MODES, help="an animation, a still or a turntable")
+    preview.add_argument("--frame", type=int, metavar="N", help="the time sample of a still or turntable")
+    preview.add_argument("--turntable-seconds", type=float, metavar="S", help="duration of one turn")
+    preview.add_argument("--camera", type=_numbers(3), metavar="X,Y,Z", help="camera position [m]")
+    preview.add_argument("--direction", type=_numbers(3), metavar="X,Y,Z",
+                         help="direction from the target to an automatically framed camera")
+    preview.add_argument("--look-at", type=_numbers(3), metavar="X,Y,Z", help="the point the camera looks at [m]")
+    preview.add_argument("--up", type=_numbers(3), metavar="X,Y,Z", help="up on screen")
+    preview.add_argument("--background", type=_numbers(3), metavar="R,G,B", help="background colour in [0, 1]")
+    preview.add_argument("--grid", action=argparse.BooleanOptionalAction, default=None, help="a ground grid")
+    preview.add_argument("--stripes", action=argparse.BooleanOptionalAction, default=None,
+                         help="a stripe along the tubes that shows their twist")
+    preview.add_argument("--color-by", choices=FIELDS, help="colour the tubes by a result field")
+    preview.add_argument("--color-range", type=_numbers(2), metavar="LOW,HIGH", help="the colour bar's range")
+    preview.add_argument("--samples", type=int, metavar="N", help="tube rings per element")
+    preview.add_argument("--sides", type=int, metavar="N", help="segments around a round section")
+    preview.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    preview.set_defaults(handler=_preview)
 
 
 def _bake_parser(commands) -> None:
@@ -105,6 +165,10 @@ def _run(args: argparse.Namespace) -> int:
     from .scene import load_scene
 
     scene = load_scene(args.scene)
+    if args.mcap is not None or args.preview is not None:
+        scene = dataclasses.replace(scene, output=dataclasses.replace(
+            scene.output, mcap=scene.output.mcap if args.mcap is None else args.mcap,
+            preview=scene.output.preview if args.preview is None else args.preview))
     out = args.output if args.output is not None else scene.output.dir
     say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
     say(f"running {args.scene}: {_describe(scene)}")
@@ -119,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     try:
         try:
-            run_scene(scene, out, progress=meter if dynamic else progress)
+            run_scene(scene, out, progress=meter if dynamic else progress, command=args.command_line)
         finally:
             if meter is not None:
                 meter.close()
@@ -129,6 +193,10 @@ def _run(args: argparse.Namespace) -> int:
     say(f"completed in {time.perf_counter() - start:.2f} s: {out}/{RESULT_FILE}, {out}/{SUMMARY_FILE}")
     if scene.output.usd:
         say(f"baked {out}/{scene.output.usd_name}.{scene.output.bake.format}")
+    if scene.output.preview:
+        say(f"rendered the preview into {out}/preview")
+    if scene.output.mcap:
+        say(f"logged {out}/run.mcap")
     return EXIT_OK
 
 
@@ -154,6 +222,37 @@ def _bake(args: argparse.Namespace) -> int:
         return EXIT_OK
     path = bake_scene(run.folder, run.scene, run.trajectory, options, args.output)
     say(f"baked {len(run.trajectory)} samples of {args.result} to {path} in {time.perf_counter() - start:.2f} s")
+    return EXIT_OK
+
+
+def _preview(args: argparse.Namespace) -> int:
+    from .preview.gl import require_gl
+    from .preview.outputs import check_folder, preview_scene
+    from .result import load_run
+
+    say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
+    run = load_run(args.result)
+    options = run.scene.output.render.with_changes(
+        fps=args.fps, width=args.width, height=args.height, movie=args.movie, frames=args.frames, mode=args.mode,
+        frame=args.frame, turntable_seconds=args.turntable_seconds, camera_position=args.camera,
+        camera_direction=args.direction, look_at=args.look_at, view_up=args.up, background=args.background,
+        grid=args.grid, stripes=args.stripes, color_by=args.color_by, color_range=args.color_range,
+        samples=args.samples, sides=args.sides)
+    folder = Path(args.output) if args.output is not None else run.folder / "preview"
+    check_folder(folder)  # bad input first: the render probe takes a second
+    require_gl()
+    start = time.perf_counter()
+    done = preview_scene(run.folder, run.scene, run.trajectory, options, folder)
+    files = [f"{_plural(len(done.frames), 'PNG frame')}"] + ([done.movie.name] if done.movie else [])
+    say(f"rendered {_plural(len(done.timeline.samples), 'frame')} of {args.result} ({done.timeline.mode}, "
+        f"{options.width}x{options.height}) to {folder}: {', '.join(files)} in {time.perf_counter() - start:.2f} s")
+    return EXIT_OK
+
+
+def _log(args: argparse.Namespace) -> int:
+    from .runlog import describe, read_run_log
+
+    print("\n".join(describe(read_run_log(args.path))))
     return EXIT_OK
 
 
@@ -199,6 +298,7 @@ def _error(message: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `ropekit` console script and of `python -m ropekit`."""
     args = _parser().parse_args(argv)
+    args.command_line = ["ropekit", *(sys.argv[1:] if argv is None else argv)]  # for the run log
     try:
         return args.handler(args)
     except ModelError as exc:  # SceneError included

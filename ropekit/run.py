@@ -5,6 +5,10 @@ sees half a file. A solve that fails still writes its converged steps, with stat
 
 DIR/scene.json keeps the scene as run, so `ropekit bake DIR` can rebuild the model later; with
 `[output] usd = true` a completed run is then baked to a USD stage in DIR.
+
+DIR/run.mcap, the run log (ropekit.runlog), is written last, for failed runs too; with
+`[output] preview = true` a completed run's preview (DIR/preview/) is rendered before it and
+its frames go into the log.
 """
 
 from __future__ import annotations
@@ -15,11 +19,12 @@ import os
 import time
 import uuid
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from .errors import ConvergenceError
+from .runlog import RUN_LOG, StepRecorder, log_scene
 from .scene.load import Scene
 from .solvers.dynamic import solve_dynamic
 from .solvers.static import solve_static
@@ -36,12 +41,14 @@ each output frame with its time [s] and the last step's statistics plus "duratio
 "frames" and "steps" (the number of time steps so far) (dynamics)."""
 
 
-def _static(scene: Scene, progress: Progress | None) -> Trajectory:
+def _static(scene: Scene, progress: Progress | None, on_step: Callable | None = None) -> Trajectory:
+    # on_step is for the time steppers: the static solver keeps every load step's statistics itself
     return solve_static(scene.model, scene.analysis.settings, progress=progress)
 
 
-def _dynamic(scene: Scene, progress: Progress | None) -> Trajectory:
-    """solve_dynamic with the frame numbers added to the progress report."""
+def _dynamic(scene: Scene, progress: Progress | None, on_step: Callable | None = None) -> Trajectory:
+    """solve_dynamic with the frame numbers added to the progress report; `on_step(state,
+    info)` after every accepted step."""
     settings = scene.analysis.settings
     frames = math.floor(settings.duration * settings.fps + 1e-9)
 
@@ -49,10 +56,10 @@ def _dynamic(scene: Scene, progress: Progress | None) -> Trajectory:
         if progress is not None:
             progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames})
 
-    return solve_dynamic(scene.model, settings, progress=report)
+    return solve_dynamic(scene.model, settings, progress=report, on_step=on_step)
 
 
-_SOLVERS: dict[str, Callable[[Scene, Progress | None], Trajectory]] = {
+_SOLVERS: dict[str, Callable[..., Trajectory]] = {
     "static": _static,
     "dynamic": _dynamic,
 }
@@ -60,30 +67,55 @@ _SOLVERS: dict[str, Callable[[Scene, Progress | None], Trajectory]] = {
 
 
 def run_scene(scene: Scene, out_dir: str | os.PathLike | None = None,
-              progress: Progress | None = None) -> Trajectory:
+              progress: Progress | None = None, command: Sequence[str] | None = None) -> Trajectory:
     """Solve `scene` and write its outputs to `out_dir` (default: the scene's output.dir).
 
     On ConvergenceError the converged steps are written with status "failed" and the error is
     re-raised; any other failure of the solver writes a "failed" summary and is re-raised too.
+    `command`: the command line recorded in the run log (default: sys.argv).
     """
     folder = Path(out_dir if out_dir is not None else scene.output.dir)
     solve = _SOLVERS[scene.analysis.kind]
     folder.mkdir(parents=True, exist_ok=True)
+    if scene.output.preview:
+        from .preview.gl import require_gl
+
+        require_gl()  # before the solve: a long run should not end in a renderer that cannot start
+    recorder = StepRecorder()
     start = time.perf_counter()
     try:
-        trajectory = solve(scene, progress)
+        trajectory = solve(scene, progress, on_step=recorder if scene.output.mcap else None)
     except ConvergenceError as exc:
         _write(folder, scene, exc.result, "failed", str(exc), time.perf_counter() - start)
+        _log(folder, scene, exc.result, recorder, "failed", str(exc), command)
         raise
     except Exception as exc:
         _write(folder, scene, None, "failed", f"{type(exc).__name__}: {exc}", time.perf_counter() - start)
+        _log(folder, scene, None, recorder, "failed", f"{type(exc).__name__}: {exc}", command)
         raise
     _write(folder, scene, trajectory, "completed", "", time.perf_counter() - start)
     if scene.output.usd:
         from .bake.outputs import bake_scene
 
         bake_scene(folder, scene, trajectory)
+    images = ()
+    if scene.output.preview:
+        from .preview.outputs import preview_scene
+
+        images = preview_scene(folder, scene, trajectory, keep_images=scene.output.mcap).images
+    _log(folder, scene, trajectory, recorder, "completed", "", command, images)
     return trajectory
+
+
+def _log(folder: Path, scene: Scene, trajectory: Trajectory | None, recorder: StepRecorder, status: str,
+         message: str, command: Sequence[str] | None, images=()) -> None:
+    """DIR/run.mcap, when the scene asks for it (a failed run without steps removes a stale one)."""
+    if not scene.output.mcap:
+        return
+    if trajectory is None or len(trajectory) == 0:
+        (folder / RUN_LOG).unlink(missing_ok=True)
+        return
+    log_scene(folder, scene, trajectory, recorder.records, status, message, command, images)
 
 
 def _write(folder: Path, scene: Scene, trajectory: Trajectory | None, status: str, message: str,

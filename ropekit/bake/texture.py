@@ -16,11 +16,10 @@ STRIPE_BAND = (0.5, 0.625)
 """The dark band in u; u = 0 (where a primvar reader without texture coordinates lands) is white."""
 
 
-def stripe_image(width: int = 64, height: int = 8, dark: float = 0.2,
-                 band: tuple[float, float] = STRIPE_BAND) -> np.ndarray:
-    """(height, width, 3) uint8 RGB: white, with the band `band` of u (default STRIPE_BAND) at `dark` grey."""
+def stripe_image(width: int = 64, height: int = 8, dark: float = 0.2) -> np.ndarray:
+    """(height, width, 3) uint8 RGB: white, with the band of STRIPE_BAND at `dark` grey."""
     u = (np.arange(width) + 0.5) / width
-    row = np.where((u >= band[0]) & (u < band[1]), round(255 * dark), 255).astype(np.uint8)
+    row = np.where((u >= STRIPE_BAND[0]) & (u < STRIPE_BAND[1]), round(255 * dark), 255).astype(np.uint8)
     return np.broadcast_to(row[None, :, None], (height, width, 3)).copy()
 
 

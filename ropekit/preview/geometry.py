@@ -21,7 +21,7 @@ from ..bake.tube import TubeTopology, sweep
 FIELD_TITLES = {
     "strain": "axial strain e [-]",
     "twist": "twist rho1 - k1 [rad/m]",
-    "moment": "bending moment |M2, M3| [N m]",
+    "moment": "bending moment [N m]",
 }
 SIGNED_FIELDS = ("strain", "twist")
 """Fields with a sign: coloured on a diverging map centred on zero."""

@@ -24,10 +24,6 @@ from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, ground_grid, rod
 from .options import PreviewOptions
 from .timeline import Timeline, timeline
 
-STRIPE = (0.5, 0.75)
-"""The dark band of the preview's stripe texture in u: a quarter of the way round the section,
-wide enough to read as a winding line on a rope a few pixels thick."""
-
 COLOR_BAR_MARGIN = 0.24
 """The framing's margin when a colour bar takes the bottom of the image."""
 
@@ -89,7 +85,8 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
     if options.color_by != "none":
         span = options.color_range or field_range(rods, options.color_by)
         field = (FIELD_TITLES[options.color_by], span, options.color_by in SIGNED_FIELDS)
-    stripe = stripe_image(64, 4, dark=0.3, band=STRIPE) if options.stripes else None
+    # the bake's stripe (an eighth of the way round, bake/texture.py), so a preview shows the twist as a bake does
+    stripe = stripe_image(64, 4, dark=0.25) if options.stripes else None
     with Renderer(options.width, options.height, options.background, options.anti_aliasing) as renderer:
         if options.grid:
             size = float(np.max(box.upper - box.lower))
@@ -154,7 +151,7 @@ def preview_scene(folder: str | os.PathLike, scene, trajectory, options: Preview
                   path: str | os.PathLike | None = None, keep_images: bool = False) -> Preview:
     """The preview of a scene's run: `options` (default the scene's [output.preview]) written to
     `path` (default FOLDER/preview), at the run's fps unless the options give one."""
-    options = scene.output.preview_options if options is None else options
+    options = scene.output.render if options is None else options
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
     fps = scene.analysis.settings.fps if scene.analysis.kind == "dynamic" else None
     return write_preview(trajectory, path, options, fps, keep_images=keep_images)

@@ -89,8 +89,9 @@ class Renderer:
         mesh.point_data["Normals"] = np.zeros((count, 3))
         mesh.point_data.active_normals_name = "Normals"
         mesh.active_texture_coordinates = np.asarray(topology.uv, dtype=np.float32)
-        kwargs = dict(color=tuple(color), smooth_shading=False, specular=0.25, specular_power=20.0,
-                      texture=None if stripe is None else pv.Texture(stripe))
+        # some ambient light keeps a rope a few pixels thick in its colour (its lit centre is narrow)
+        kwargs = dict(color=tuple(color), smooth_shading=False, ambient=0.3, diffuse=0.8, specular=0.2,
+                      specular_power=20.0, texture=None if stripe is None else pv.Texture(stripe))
         values = None
         if field is not None:
             title, (low, high), signed = field
@@ -109,7 +110,8 @@ class Renderer:
         actor.prop.interpolation = "phong"  # smooth: shaded from the point normals
         return Tube(mesh, mesh.point_data["Normals"], values)
 
-    def update_tube(self, tube: Tube, points: np.ndarray, normals: np.ndarray, values: np.ndarray | None = None) -> None:
+    def update_tube(self, tube: Tube, points: np.ndarray, normals: np.ndarray,
+                    values: np.ndarray | None = None) -> None:
         """Place a tube: vertex positions and normals (V, 3), field values (V,) when coloured."""
         tube.mesh.points[:] = points
         tube.mesh.GetPoints().Modified()

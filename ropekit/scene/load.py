@@ -26,6 +26,7 @@ from ..model import (
     Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
     Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
 )
+from ..preview.options import PreviewOptions
 from ..solvers.dynamic import DynamicSettings
 from ..solvers.static import StaticSettings
 from .schema import SCENE, Invalid, KeyPath, format_path, suggest
@@ -52,13 +53,17 @@ class Probe:
 class Output:
     """Output folder (relative to the working directory unless absolute) and probes; with
     `usd`, a USD stage baked with `bake` into the folder, `<usd_name>.<format>` (default: the
-    scene name)."""
+    scene name); with `mcap`, the run log; with `preview`, a preview rendered with `render`."""
 
     dir: str
     probes: tuple[Probe, ...] = ()
     usd: bool = False
     bake: BakeOptions = BakeOptions()
     usd_name: str = "scene"
+    mcap: bool = True  # the run log, DIR/run.mcap
+    mcap_tubes: bool = False  # tubes as triangle lists in the run log
+    preview: bool = False  # a preview rendered into DIR/preview with `render`
+    render: PreviewOptions = PreviewOptions()
 
 
 @dataclass(frozen=True)
@@ -229,9 +234,14 @@ class _Builder:
         with self.at(("output", "bake")):
             bake = BakeOptions(**{k: v for k, v in out["bake"].items() if k != "name"}, skin=out["skin"],
                                mesh=out["mesh"])
+        with self.at(("output", "render")):
+            render = PreviewOptions(**out["render"])
+        tubes = out["log"]["tubes"]
         return Scene(name, model, Analysis(analysis["kind"], settings),
                      Output(out["dir"] if out["dir"] is not None else os.path.join("out", name), tuple(probes),
-                            out["usd"], bake, out["bake"]["name"] or name),
+                            out["usd"], bake, out["bake"]["name"] or name,
+                            mcap=out["mcap"], mcap_tubes=out["usd"] if tubes is None else tubes,
+                            preview=out["preview"], render=render),
                      self.source)
 
     def rod(self, key: str, r: dict, materials: dict[str, Material]) -> Rod:

@@ -25,6 +25,7 @@ from ..bake.skin import JOINT_PLACEMENTS
 from ..bake.space import UP_AXES
 from ..fem.chart import CHARTS
 from ..model.model import DOF_NAMES
+from ..preview.options import FIELDS, MODES, MOVIE_FORMATS, PreviewOptions
 from ..solvers.dynamic import INTEGRATORS, STARTS, DynamicSettings
 from ..solvers.static import StaticSettings
 
@@ -898,6 +899,48 @@ BAKE = Table((
           "A stripe texture along the tube that shows its twist (a PNG next to the stage)."),
 ), doc="How the USD stage of `usd = true` is written (see docs/bake.md).")
 
+_RENDER_DEFAULTS = PreviewOptions()
+
+RENDER = Table((
+    Field("width", Integer(16, 8192), _RENDER_DEFAULTS.width, "px", "Image width."),
+    Field("height", Integer(16, 8192), _RENDER_DEFAULTS.height, "px", "Image height (an mp4 needs both even)."),
+    Field("fps", POSITIVE, None, "1/s",
+          "Frames per second (default: the dynamic analysis' fps; for statics 24 load steps per second)."),
+    Field("movie", Choice(MOVIE_FORMATS), _RENDER_DEFAULTS.movie, "-",
+          '`"mp4"` (H.264), `"gif"` or `"none"`: the movie written next to the frames.'),
+    Field("frames", Boolean(), _RENDER_DEFAULTS.frames, "-", "Write every frame as a PNG."),
+    Field("mode", Choice(MODES), _RENDER_DEFAULTS.mode, "-",
+          '`"animation"` (every frame of the run), `"still"` (one frame), `"turntable"` (the camera turns '
+          'once round one frame); `"auto"`: animation of a dynamic run, a still of a static one.'),
+    Field("frame", Integer(-MAX_FRAMES, MAX_FRAMES), _RENDER_DEFAULTS.frame, "",
+          "Time sample of a still or turntable (negative: from the end; -1 the last)."),
+    Field("turntable_seconds", POSITIVE, _RENDER_DEFAULTS.turntable_seconds, "s", "Duration of one turn."),
+    Field("camera_position", Vector(), None, "m", "Camera position (default: framed so every rod stays in view)."),
+    Field("camera_direction", Vector(nonzero=True), _RENDER_DEFAULTS.camera_direction, "-",
+          "Direction from the target to the camera, when it is framed automatically."),
+    Field("look_at", Vector(), None, "m", "Point the camera looks at (default: the centre of the rods' bounds)."),
+    Field("view_up", Vector(nonzero=True), _RENDER_DEFAULTS.view_up, "-",
+          "Up on screen; the ground grid is normal to it."),
+    Field("background", Numbers(UNIT_INTERVAL, length=3), _RENDER_DEFAULTS.background, "-", "Background colour, RGB."),
+    Field("grid", Boolean(), _RENDER_DEFAULTS.grid, "-", "A ground grid under the lowest point of the run."),
+    Field("stripes", Boolean(), _RENDER_DEFAULTS.stripes, "-",
+          "A dark stripe along each tube that winds as it twists."),
+    Field("color", Numbers(UNIT_INTERVAL, length=3), _RENDER_DEFAULTS.color, "-", "Tube colour, RGB."),
+    Field("color_by", Choice(FIELDS), _RENDER_DEFAULTS.color_by, "-",
+          'Colour the tubes by a result field, with a colour bar: `"strain"` (axial e), `"twist"` '
+          '(rho1 - k1, rad/m) or `"moment"` (bending moment magnitude, N m).'),
+    Field("color_range", Numbers(FINITE, length=2, increasing=True), None, "",
+          "Field values [low, high] at the ends of the colour bar (default: the range over the rendered frames)."),
+    Field("samples", Integer(1, 64), _RENDER_DEFAULTS.samples, "", "Tube rings per element."),
+    Field("sides", Integer(3, 256), _RENDER_DEFAULTS.sides, "", "Segments around a round section."),
+    Field("anti_aliasing", Boolean(), _RENDER_DEFAULTS.anti_aliasing, "-", "Smooth edges (SSAA, about 3x the time)."),
+), doc="How the preview of `preview = true` (and the default of `ropekit preview`) is rendered (see docs/preview.md).")
+
+LOG = Table((
+    Field("tubes", Boolean(), None, "-",
+          "Log each rod's tube as a triangle list in /rods (default: when the run is baked, `usd = true`)."),
+), doc="How the run log `DIR/run.mcap` of `mcap = true` is written (see docs/preview.md).")
+
 SCENE_TABLE = Table((
     Field("name", String(name=True), None, "",
           "Scene name (default: the file name without `.toml`); used in the default output folder."),
@@ -913,6 +956,11 @@ OUTPUT = Table((
     Field("mesh", Boolean(), _BAKE_DEFAULTS.mesh, "-",
           "In the stage: the tube as a plain mesh with time-sampled points, for tools without UsdSkel."),
     Field("bake", BAKE, {}, "", "`[output.bake]`: how the stage is written."),
+    Field("mcap", Boolean(), True, "-", "Write the run log `run.mcap` (MCAP, for Foxglove) into the output folder."),
+    Field("log", LOG, {}, "", "`[output.log]`: what the run log holds."),
+    Field("preview", Boolean(), False, "-",
+          "Render a preview (PNG frames and a movie) into `preview/` in the output folder (see `[output.render]`)."),
+    Field("render", RENDER, {}, "", "`[output.render]`: how the preview is rendered."),
 ), doc="Where results go.")
 
 SCENE = Table((
@@ -1016,6 +1064,8 @@ def reference_markdown() -> str:
     lines += _table_md("### `[output]`", OUTPUT)
     lines += _table_md("#### `probes` (items of)", PROBE)
     lines += _table_md("#### `[output.bake]`", BAKE)
+    lines += _table_md("#### `[output.log]`", LOG)
+    lines += _table_md("#### `[output.render]`", RENDER)
     return "\n".join(lines).rstrip() + "\n"
 
 

@@ -1,0 +1,363 @@
+"""The run log: a run as an MCAP file that Foxglove opens (see docs/preview.md).
+
+Channels, all at the simulation time (a static run's load step k at k / fps, as in a bake):
+
+    /rods     foxglove.SceneUpdate      per sample: each rod's centerline as a line strip, and
+                                        its tube as a triangle list when tubes are logged
+    /frames   foxglove.FrameTransforms  per sample: "world" -> "<rod>/start", "<rod>/end" and
+                                        "<rod>/probe<i>" (the [output] probes), the section frame
+    /solver   JSON, ropekit.SolverStep  per step: time, dt, Newton iterations and residual norms,
+                                        re-anchorings, cut-back steps; energies on output frames
+    /preview  foxglove.CompressedImage  the preview's PNG frames, when one was rendered
+
+plus one metadata record, "ropekit": the version, the command line, the scene file's text and
+the run's status. Writing is done by foxglove-sdk (its only import in ropekit), after the
+solve, from the Trajectory and the per-step statistics that `StepRecorder` collected from the
+dynamic solver's on_step hook; reading back uses the `mcap` package. Every message carries the
+simulation time as both log and publish time, so the file holds no wall-clock time: the same
+run gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import struct
+import sys
+import uuid
+from pathlib import Path
+from typing import Iterable, NamedTuple, Sequence
+
+import numpy as np
+
+from .bake.options import BakeOptions
+from .bake.rods import bake_rods
+from .bake.skin import quaternions
+from .bake.timing import timing
+from .bake.tube import sweep
+from .errors import RenderError, RunLogError
+
+RUN_LOG = "run.mcap"
+WORLD = "world"
+SOLVER_SCHEMA_NAME = "ropekit.SolverStep"
+METADATA_NAME = "ropekit"
+
+SOLVER_SCHEMA = {
+    "title": SOLVER_SCHEMA_NAME,
+    "description": "Statistics of one solver step of a ropekit run (step 0: the initial state).",
+    "type": "object",
+    "properties": {
+        "step": {"type": "integer", "description": "accepted step (dynamics) or load step (statics); 0 = start"},
+        "time": {"type": "number", "description": "simulation time at the end of the step [s]"},
+        "dt": {"type": "number", "description": "time step [s] (dynamics)"},
+        "load_factor": {"type": "number", "description": "load factor reached (statics)"},
+        "iterations": {"type": "integer", "description": "Newton iterations of the step"},
+        "residual": {"type": "number", "description": "final residual norm [N]"},
+        "residuals": {"type": "array", "items": {"type": "number"},
+                      "description": "residual norm after each Newton iteration [N]"},
+        "reanchored": {"type": "integer", "description": "elements whose frame chart was re-anchored after the step"},
+        "failed_steps": {"type": "integer", "description": "steps cut back and retried so far (dynamics)"},
+        "driver_work": {"type": "number", "description": "work of the moving supports over the step [J]"},
+        "energy": {"type": "object", "description": "energies [J] of the state, on steps that end on an output frame",
+                   "properties": {k: {"type": "number"} for k in ("kinetic", "strain", "gravity", "driver_work")}},
+    },
+}
+"""The JSON schema of /solver. There is no contact yet, so no contact counts: a `contacts`
+field joins the schema with contact."""
+
+LINE_COLOR = (0.15, 0.15, 0.15, 1.0)
+TUBE_COLOR = (0.80, 0.55, 0.30, 1.0)
+
+
+class StepRecorder:
+    """The dynamic solver's on_step hook: keeps what the Trajectory does not of each accepted
+    step (the residual after every Newton iteration, re-anchorings, cut-backs so far, the
+    supports' work), in step order, so record k belongs to trajectory.steps[k]."""
+
+    def __init__(self) -> None:
+        self.records: list[dict] = []
+
+    def __call__(self, state, info: dict) -> None:
+        self.records.append({
+            "residuals": [float(r) for r in info.get("residuals", ())],
+            "reanchored": int(info.get("reanchored", 0)),
+            "failed_steps": int(info.get("failed_steps", 0)),
+            "driver_work": float(info.get("driver_work", 0.0)),
+        })
+
+
+class Probe(NamedTuple):
+    rod: str
+    s: float  # arc length [m]
+
+
+def solver_messages(trajectory, seconds: np.ndarray, records: Sequence[dict] = ()) -> list[tuple[float, dict]]:
+    """The /solver messages (time [s], message) of a trajectory, with the step records of a
+    StepRecorder merged in where there are any."""
+    steps = trajectory.steps
+    if trajectory.qdot is None:  # statics: one entry per sample, entry 0 the unloaded start
+        out = []
+        for k, step in enumerate(steps[: len(seconds)]):
+            residuals = [float(r) for r in step.get("residuals", ())]
+            message = {"step": k, "time": float(seconds[k]), "load_factor": float(step.get("load_factor", 0.0)),
+                       "iterations": int(step.get("iterations", 0)), "residuals": residuals,
+                       "reanchored": int(step.get("reanchored", 0))}
+            if residuals:
+                message["residual"] = residuals[-1]
+            out.append((float(seconds[k]), message))
+        return out
+    energies = {key.split("/", 1)[1]: np.asarray(value) for key, value in trajectory.series.items()
+                if key.startswith("energy/")}
+    frame_times = np.asarray(trajectory.time, dtype=float)
+
+    def energy(sample: int) -> dict:
+        return {key: float(value[sample]) for key, value in energies.items() if sample < len(value)}
+
+    out = [(float(frame_times[0]), {"step": 0, "time": float(frame_times[0]), "iterations": 0, "energy": energy(0)})]
+    times = np.array([float(s["time"]) for s in steps])
+    # the step that ends on each output frame (its time is the frame's up to round-off)
+    at = np.searchsorted(times, frame_times - 1e-9 * np.maximum(1.0, np.abs(frame_times)))
+    lands = {int(i): k for k, i in enumerate(at) if k > 0 and i < len(times)
+             and abs(times[i] - frame_times[k]) <= 1e-9 * max(1.0, abs(frame_times[k]))}
+    for i, step in enumerate(steps):
+        message = {"step": i + 1, "time": float(step["time"]), "dt": float(step["dt"]),
+                   "iterations": int(step["iterations"]), "residual": float(step["residual"])}
+        if i < len(records):
+            message.update(records[i])
+        if i in lands:
+            message["energy"] = energy(lands[i])
+        out.append((float(step["time"]), message))
+    return out
+
+
+def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict] = (),
+                  tubes: BakeOptions | None = None, samples: int = 4, probes: Sequence[Probe] = (),
+                  images: Iterable[tuple[float, bytes]] = (), metadata: dict[str, str] | None = None,
+                  fps: float | None = None) -> Path:
+    """Write the run log of `trajectory` to `path` (written under a temporary name, then renamed).
+
+    `records`: a StepRecorder's records; `tubes`: bake options whose tube (samples, sides) goes
+    into /rods as triangle lists (None: centerlines only, `samples` points per element);
+    `probes`: points given a frame on /frames; `images`: (time [s], PNG bytes) for /preview;
+    `fps`: a dynamic run's frame rate, or the load steps per second of a static one.
+    """
+    foxglove, messages, channels, mcap = _foxglove()
+    path = Path(path)
+    clock = timing(trajectory, fps) if len(trajectory) else None
+    seconds = clock.codes / clock.per_second if clock is not None else np.zeros(0)
+    options = tubes if tubes is not None else BakeOptions(samples=samples, skin=False)
+    rods = bake_rods(trajectory, options.with_changes(skin=False)) if len(trajectory) else []
+    probe_fields = [[trajectory.sample(p.rod, [p.s], frame=k) for p in probes] for k in range(len(trajectory))]
+    steps = solver_messages(trajectory, seconds, records) if len(trajectory) else []
+
+    tmp = path.parent / f".tmp-{uuid.uuid4().hex}.mcap"
+    context = foxglove.Context()
+    # one compression thread: the run is on the other cores' time, and the bytes stay the same
+    writer = foxglove.open_mcap(tmp, context=context, writer_options=mcap.MCAPWriteOptions(compression_threads=0))
+    try:
+        rods_channel = channels.SceneUpdateChannel("/rods", context=context)
+        frames_channel = channels.FrameTransformsChannel("/frames", context=context)
+        solver_channel = foxglove.Channel("/solver", schema=SOLVER_SCHEMA, context=context)
+        preview_channel = channels.CompressedImageChannel("/preview", context=context)
+        pending = iter(steps)
+        step = next(pending, None)
+        for k, t in enumerate(seconds):
+            ns = _nanoseconds(t)
+            while step is not None and _nanoseconds(step[0]) <= ns:  # interleaved in time order
+                solver_channel.log(step[1], log_time=_nanoseconds(step[0]))
+                step = next(pending, None)
+            stamp = _timestamp(messages, ns)
+            entities = [_entity(messages, rod, k, stamp, tubes is not None) for rod in rods]
+            rods_channel.log(messages.SceneUpdate(entities=entities), log_time=ns)
+            frames_channel.log(messages.FrameTransforms(transforms=_transforms(messages, rods, k, stamp, probes,
+                                                                               probe_fields[k])), log_time=ns)
+        while step is not None:
+            solver_channel.log(step[1], log_time=_nanoseconds(step[0]))
+            step = next(pending, None)
+        for t, data in images:
+            ns = _nanoseconds(t)
+            preview_channel.log(messages.CompressedImage(timestamp=_timestamp(messages, ns), frame_id="preview",
+                                                         data=data, format="png"), log_time=ns)
+        if metadata:
+            writer.write_metadata(METADATA_NAME, {str(k): str(v) for k, v in metadata.items()})
+        writer.close()
+        for channel in (rods_channel, frames_channel, solver_channel, preview_channel):
+            channel.close()
+        os.replace(tmp, path)
+    except BaseException:
+        writer.close()
+        if tmp.exists():
+            tmp.unlink()
+        raise
+    return path
+
+
+def _entity(messages, rod, k: int, stamp, with_tube: bool):
+    """The SceneEntity of one rod in sample k: its centerline, and its tube."""
+    positions = rod.samples.positions[k]
+    kind = messages.LinePrimitiveLineType.LineLoop if rod.samples.closed else messages.LinePrimitiveLineType.LineStrip
+    line = messages.LinePrimitive(type=kind, thickness=2.0, scale_invariant=True, points=_points(messages, positions),
+                                  color=messages.Color(**dict(zip("rgba", LINE_COLOR))))
+    triangles = []
+    if with_tube:
+        points, _ = sweep(rod.tube, positions, rod.samples.frames[k])
+        triangles.append(messages.TriangleListPrimitive(points=_points(messages, points),
+                                                        indices=rod.tube.triangles.ravel().tolist(),
+                                                        color=messages.Color(**dict(zip("rgba", TUBE_COLOR)))))
+    return messages.SceneEntity(timestamp=stamp, frame_id=WORLD, id=rod.name, lines=[line], triangles=triangles,
+                                metadata=[messages.KeyValuePair(key="rod", value=rod.name)])
+
+
+def _transforms(messages, rods, k: int, stamp, probes: Sequence[Probe], fields) -> list:
+    """World -> section frames at the rods' ends and at the probes, in sample k."""
+    names, positions, frames = [], [], []
+    for rod in rods:
+        ends = ("start",) if rod.samples.closed else ("start", "end")
+        for end, i in zip(ends, (0, -1)):
+            names.append(f"{rod.name}/{end}")
+            positions.append(rod.samples.positions[k, i])
+            frames.append(rod.samples.frames[k, i])
+    for i, (probe, field) in enumerate(zip(probes, fields)):
+        names.append(f"{probe.rod}/probe{i}")
+        positions.append(field.positions[0])
+        frames.append(field.frames[0])
+    if not names:
+        return []
+    rotations = quaternions(np.array(frames)).tolist()  # (x, y, z, w): the frame's columns are i1, i2, i3
+    return [messages.FrameTransform(timestamp=stamp, parent_frame_id=WORLD, child_frame_id=name,
+                                    translation=messages.Vector3(x=p[0], y=p[1], z=p[2]),
+                                    rotation=messages.Quaternion(x=r[0], y=r[1], z=r[2], w=r[3]))
+            for name, p, r in zip(names, np.array(positions).tolist(), rotations)]
+
+
+def _points(messages, points: np.ndarray) -> list:
+    # the SDK's messages take one Point3 object per point; tolist() makes the floats in one pass
+    return [messages.Point3(x=x, y=y, z=z) for x, y, z in np.asarray(points, dtype=float).tolist()]
+
+
+def _nanoseconds(seconds: float) -> int:
+    return int(round(float(seconds) * 1e9))
+
+
+def _timestamp(messages, ns: int):
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return messages.Timestamp(sec=sec, nsec=nsec)
+
+
+def _foxglove():
+    try:
+        import foxglove
+        from foxglove import channels, mcap, messages
+    except ImportError as exc:  # a dependency; a broken install still gets a clear message
+        raise RenderError("run logs need foxglove-sdk: pip install foxglove-sdk") from exc
+    return foxglove, messages, channels, mcap
+
+
+# ----------------------------------------------------------------------------- reading back
+
+
+class LogChannel(NamedTuple):
+    topic: str
+    schema: str  # schema name, e.g. "foxglove.SceneUpdate"
+    encoding: str  # message encoding: "protobuf" or "json"
+    messages: int
+    start: int | None  # first and last log time [ns]
+    end: int | None
+
+
+class RunLog(NamedTuple):
+    path: Path
+    library: str  # the writer, from the MCAP header
+    channels: dict[str, LogChannel]  # by topic
+    metadata: dict[str, dict[str, str]]  # by record name
+
+
+def read_run_log(path: str | os.PathLike) -> RunLog:
+    """The channels, message counts, time ranges and metadata of an MCAP file. Raises
+    RunLogError for a missing file, or one that is truncated or damaged (saying how far it reads)."""
+    from mcap.exceptions import EndOfFile, McapError
+    from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / RUN_LOG
+    if not path.is_file():
+        raise RunLogError(f"{path}: no such file")
+    library, schemas, known, counts, spans, metadata = "", {}, {}, {}, {}, {}
+    seen_footer, read = False, 0
+    try:
+        with open(path, "rb") as fh:
+            for record in StreamReader(fh, skip_magic=False).records:
+                if isinstance(record, Header):
+                    library = record.library
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    known[record.id] = record
+                elif isinstance(record, Message):
+                    read += 1
+                    counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                    lo, hi = spans.get(record.channel_id, (record.log_time, record.log_time))
+                    spans[record.channel_id] = (min(lo, record.log_time), max(hi, record.log_time))
+                elif isinstance(record, Metadata):
+                    metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Footer):
+                    seen_footer = True
+    except (EndOfFile, EOFError, struct.error):
+        raise RunLogError(f"{path}: truncated MCAP file: it ends in the middle of a record "
+                          f"({read} messages readable)") from None
+    except (McapError, ValueError, OSError) as exc:
+        raise RunLogError(f"{path}: damaged MCAP file after {read} readable messages "
+                          f"({type(exc).__name__}: {exc})") from None
+    if not seen_footer:
+        raise RunLogError(f"{path}: truncated MCAP file: it ends without a footer ({read} messages readable)")
+    channels = {}
+    for cid, ch in known.items():
+        start, end = spans.get(cid, (None, None))
+        channels[ch.topic] = LogChannel(ch.topic, schemas.get(ch.schema_id, ""), ch.message_encoding,
+                                        counts.get(cid, 0), start, end)
+    return RunLog(path, library, channels, metadata)
+
+
+def describe(log: RunLog) -> list[str]:
+    """A few lines about a run log: its channels (messages, time span) and metadata."""
+    lines = [f"{log.path}: written by {log.library or 'an unknown writer'}"]
+    for ch in log.channels.values():
+        span = "" if ch.start is None else f", {ch.start / 1e9:.6g} .. {ch.end / 1e9:.6g} s"
+        lines.append(f"  {ch.topic}: {ch.messages} messages ({ch.schema}, {ch.encoding}{span})")
+    for name, values in log.metadata.items():
+        lines.append(f"  metadata {name!r}: {', '.join(sorted(values))}")
+    return lines
+
+
+def scene_metadata(scene, status: str, message: str, command: Sequence[str] | None) -> dict[str, str]:
+    """The "ropekit" metadata of a scene's run: version, command line, scene text, status."""
+    from . import __version__
+
+    text = ""
+    if scene.source and not scene.source.startswith("<") and os.path.isfile(scene.source):
+        try:
+            text = Path(scene.source).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            text = ""
+    if not text and scene.document is not None:
+        text = json.dumps(scene.document, indent=2, sort_keys=True)
+    command = list(sys.argv) if command is None else list(command)
+    return {"version": __version__, "command_line": shlex.join(command), "scene_file": scene.source,
+            "scene": text, "status": status, "message": message}
+
+
+def log_scene(folder: str | os.PathLike, scene, trajectory, records: Sequence[dict] = (), status: str = "completed",
+              message: str = "", command: Sequence[str] | None = None,
+              images: Iterable[tuple[float, bytes]] = ()) -> Path:
+    """FOLDER/run.mcap of a scene's run: tubes as the scene bakes them (with its [output.log]
+    tubes), the scene's probes, and the "ropekit" metadata. Returns the path written."""
+    dynamic = scene.analysis.kind == "dynamic"
+    bake = scene.output.bake
+    return write_run_log(Path(folder) / RUN_LOG, trajectory, records=records,
+                         tubes=bake if scene.output.mcap_tubes else None, samples=bake.samples,
+                         probes=[Probe(p.rod, p.s) for p in scene.output.probes], images=images,
+                         metadata=scene_metadata(scene, status, message, command),
+                         fps=scene.analysis.settings.fps if dynamic else bake.fps)
