@@ -161,7 +161,9 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from .preview.outputs import PREVIEW_DIR
     from .run import RESULT_FILE, SUMMARY_FILE, run_scene
+    from .runlog import RUN_LOG
     from .scene import load_scene
 
     scene = load_scene(args.scene)
@@ -190,13 +192,12 @@ def _run(args: argparse.Namespace) -> int:
     except ConvergenceError:
         say(f"failed; converged steps written to {out}/{RESULT_FILE} and {out}/{SUMMARY_FILE}")
         raise
-    say(f"completed in {time.perf_counter() - start:.2f} s: {out}/{RESULT_FILE}, {out}/{SUMMARY_FILE}")
+    log = f", {out}/{RUN_LOG}" if scene.output.mcap else ""
+    say(f"completed in {time.perf_counter() - start:.2f} s: {out}/{RESULT_FILE}, {out}/{SUMMARY_FILE}{log}")
     if scene.output.usd:
         say(f"baked {out}/{scene.output.usd_name}.{scene.output.bake.format}")
     if scene.output.preview:
-        say(f"rendered the preview into {out}/preview")
-    if scene.output.mcap:
-        say(f"logged {out}/run.mcap")
+        say(f"rendered the preview into {out}/{PREVIEW_DIR}")
     return EXIT_OK
 
 
@@ -227,7 +228,7 @@ def _bake(args: argparse.Namespace) -> int:
 
 def _preview(args: argparse.Namespace) -> int:
     from .preview.gl import require_gl
-    from .preview.outputs import check_folder, preview_scene
+    from .preview.outputs import PREVIEW_DIR, check_folder, preview_scene
     from .result import load_run
 
     say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
@@ -238,7 +239,7 @@ def _preview(args: argparse.Namespace) -> int:
         camera_direction=args.direction, look_at=args.look_at, view_up=args.up, background=args.background,
         grid=args.grid, stripes=args.stripes, color_by=args.color_by, color_range=args.color_range,
         samples=args.samples, sides=args.sides)
-    folder = Path(args.output) if args.output is not None else run.folder / "preview"
+    folder = Path(args.output) if args.output is not None else run.folder / PREVIEW_DIR
     check_folder(folder)  # bad input first: the render probe takes a second
     require_gl()
     start = time.perf_counter()

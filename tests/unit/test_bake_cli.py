@@ -75,7 +75,7 @@ def points(path, prim, code):
 
 
 def test_run_bakes_the_stage(run_dir):
-    assert sorted(p.name for p in run_dir.iterdir()) == ["result.npz", "scene.json", "summary.json", "swing.usda"]
+    assert sorted(p.name for p in run_dir.iterdir()) == ["result.npz", "run.mcap", "scene.json", "summary.json", "swing.usda"]
     stage = Usd.Stage.Open(str(run_dir / "swing.usda"))
     assert stage.GetTimeCodesPerSecond() == 50.0 and stage.GetEndTimeCode() == 3.0
     for prim in ("/World/rope_a/curve", "/World/rope_a/skinned/tube", "/World/rope_a/tube"):
@@ -204,4 +204,4 @@ def test_scene_json_is_the_scene(run_dir):
 def test_no_stage_without_usd(tmp_path):
     (tmp_path / "s.toml").write_text(SWING.replace("usd = true", "usd = false"))
     assert main(["run", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q"]) == 0
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["result.npz", "scene.json", "summary.json"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["result.npz", "run.mcap", "scene.json", "summary.json"]

@@ -165,7 +165,7 @@ def test_run_writes_the_outputs(tmp_path, good_scene):
         assert result["time"][-1] == pytest.approx(1.0)
         assert result["beam/positions"].shape == (3, 5, 3)
         np.testing.assert_allclose(result["beam/positions"][-1, -1], probe["position"])
-    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "scene.json", "summary.json"]  # no temporary files
+    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "run.mcap", "scene.json", "summary.json"]  # no temporary files
 
 
 def test_run_quiet_and_output_option(tmp_path, good_scene):
