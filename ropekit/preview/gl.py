@@ -41,13 +41,19 @@ def configure_environment() -> None:
 
 
 @functools.cache
-def probe(timeout: float = 120.0) -> str | None:
+def probe() -> str | None:
     """None when a child process renders a small image off screen, else why it did not (one
     line). Cached: the answer holds for the life of the process."""
     configure_environment()
+    return try_render()
+
+
+def try_render(env: dict[str, str] | None = None, timeout: float = 120.0) -> str | None:
+    """Render a small image in a child process with environment `env` (default this
+    process's): None if it came out, else why not (one line)."""
     try:
         child = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=timeout,
-                               env=os.environ.copy())
+                               env=os.environ.copy() if env is None else env)
     except subprocess.TimeoutExpired:
         return f"a test render did not finish within {timeout:g} s"
     except OSError as exc:
