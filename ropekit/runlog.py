@@ -55,7 +55,7 @@ SOLVER_SCHEMA = {
         "iterations": {"type": "integer", "description": "Newton iterations of the step"},
         "residual": {"type": "number", "description": "final residual norm [N]"},
         "residuals": {"type": "array", "items": {"type": "number"},
-                      "description": "residual norm after each Newton iteration [N]"},
+                      "description": "reduced residual norm before the first Newton iteration and after each [N]"},
         "reanchored": {"type": "integer", "description": "elements whose frame chart was re-anchored after the step"},
         "failed_steps": {"type": "integer", "description": "steps cut back and retried so far (dynamics)"},
         "driver_work": {"type": "number", "description": "work of the moving supports over the step [J]"},
@@ -72,8 +72,8 @@ TUBE_COLOR = (0.80, 0.55, 0.30, 1.0)
 
 class StepRecorder:
     """The dynamic solver's on_step hook: keeps what the Trajectory does not of each accepted
-    step (the residual after every Newton iteration, re-anchorings, cut-backs so far, the
-    supports' work), in step order, so record k belongs to trajectory.steps[k]."""
+    step (the residual norm before and after every Newton iteration, re-anchorings, cut-backs so
+    far, the supports' work), in step order, so record k belongs to trajectory.steps[k]."""
 
     def __init__(self) -> None:
         self.records: list[dict] = []
