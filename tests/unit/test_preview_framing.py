@@ -4,16 +4,18 @@ projection the pixel tests rely on, the ground grid. Nothing here needs OpenGL."
 from __future__ import annotations
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
 
-from ropekit.errors import PreviewError
+from ropekit.errors import PreviewError, SceneError
 from ropekit.preview import PreviewOptions
 from ropekit.preview.framing import Bounds, bounds, frame_box, placed, project, turntable
 from ropekit.preview.geometry import field_range, field_values, ground_grid, nice_step, rod_geometry
 from ropekit.preview.outputs import cameras
 from ropekit.preview.timeline import timeline
+from ropekit.scene import scene_from_dict
 from ropekit.trajectory import Trajectory
 
 from bake_states import straight_state_trajectory
@@ -186,3 +188,51 @@ def test_field_values_and_ranges():
     assert field_range([rod], "moment")[0] == 0.0
     [still] = rod_geometry(trajectory, [0])  # at rest: no twist, and still a usable range
     assert field_range([still], "twist") == (-1.0, 1.0)
+
+
+SCENE = """\
+[materials.steel]
+youngs_modulus = 200e9
+poisson_ratio = 0.3
+density = 7850
+
+[rods.beam]
+material = "steel"
+elements = 2
+section = { shape = "circle", diameter = 0.01 }
+centerline = { kind = "line", start = [0, 0, 0], end = [1, 0, 0] }
+"""
+
+
+def load(extra: str):
+    return scene_from_dict(tomllib.loads(SCENE + extra), source="scene.toml")
+
+
+def test_scene_keys_for_the_preview_and_the_log():
+    """[output] preview / mcap and the [output.render] and [output.log] tables become the
+    scene's options; by default a run is logged without tubes and not previewed, and the log's
+    tubes follow `usd`."""
+    plain = load("")
+    assert (plain.output.mcap, plain.output.mcap_tubes, plain.output.preview) == (True, False, False)
+    assert plain.output.render == PreviewOptions()
+    scene = load('[output]\npreview = true\nmcap = false\nusd = true\n[output.render]\nwidth = 320\nheight = 240\n'
+                 'color_by = "twist"\ncamera_position = [1, 2, 3]\nbackground = [0, 0, 0]\n')
+    assert (scene.output.mcap, scene.output.mcap_tubes, scene.output.preview) == (False, True, True)
+    assert scene.output.render == PreviewOptions(width=320, height=240, color_by="twist",
+                                                 camera_position=(1.0, 2.0, 3.0), background=(0.0, 0.0, 0.0))
+    assert load("[output]\nusd = true\n[output.log]\ntubes = false\n").output.mcap_tubes is False
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("[output.render]\nwidth = 641\n", "scene.toml: output.render: an mp4 needs an even width and height, got 641x480"),
+    ("[output.render]\ncolour = [1, 0, 0]\n", "scene.toml: output.render: unknown key 'colour' (did you mean 'color'?)"),
+    ("[output.render]\ncolor_by = \"stress\"\n", "scene.toml: output.render.color_by: unknown color_by 'stress'"),
+    ("[output.render]\ncolor_range = [2, 1]\n", "scene.toml: output.render.color_range[1]: must be increasing"),
+    ("[output.render]\nheight = 8\n", "scene.toml: output.render.height: must be an integer in [16, 8192], got 8"),
+    ("[output.log]\ntubes = 1\n", "scene.toml: output.log.tubes: expected a boolean (true or false), got integer 1"),
+    ("[output]\npreview = \"yes\"\n", "scene.toml: output.preview: expected a boolean"),
+])
+def test_bad_scene_keys_name_the_file_and_key(extra, message):
+    with pytest.raises(SceneError) as info:
+        load(extra)
+    assert str(info.value).startswith(message)
