@@ -32,10 +32,10 @@ from typing import Iterable, NamedTuple, Sequence
 import numpy as np
 
 from .bake.options import BakeOptions
-from .bake.rods import bake_rods
+from .bake.sampling import kinematic_view, sample_arc_lengths
 from .bake.skin import quaternions
 from .bake.timing import timing
-from .bake.tube import sweep
+from .bake.tube import TubeTopology, section_profile, sweep, tube_topology
 from .errors import RenderError, RunLogError
 
 RUN_LOG = "run.mcap"
@@ -131,6 +131,47 @@ def solver_messages(trajectory, seconds: np.ndarray, records: Sequence[dict] = (
     return out
 
 
+class LoggedRod(NamedTuple):
+    """One rod as the log shows it, in every time sample."""
+
+    name: str
+    closed: bool
+    positions: np.ndarray  # (T, n, 3) centerline samples [m]
+    frames: np.ndarray  # (T, n, 3, 3) rows i1, i2, i3 at the samples
+    anchors: list[str]  # names of the frames on /frames: the ends, then the rod's probes
+    anchor_positions: np.ndarray  # (T, a, 3) [m]
+    anchor_rotations: np.ndarray  # (T, a, 4) unit quaternions (x, y, z, w) of the frames (columns i1, i2, i3)
+    tube: TubeTopology | None  # when tubes are logged
+    tube_indices: list[int]  # its triangles' vertex indices, flat (the same in every sample)
+
+
+def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
+                tubes: BakeOptions | None = None) -> list[LoggedRod]:
+    """Every rod sampled as a bake samples it (`per_element` points per element, or the tube
+    options' samples), with its probes, in one Trajectory.sample per rod and time sample."""
+    view = kinematic_view(trajectory)  # positions and frames only: no inertia in the forces
+    per_element = tubes.samples if tubes is not None else per_element
+    out = []
+    for rod in trajectory.model.rods:
+        s = sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed)
+        mine = [i for i, p in enumerate(probes) if p.rod == rod.name]
+        at = np.concatenate([s, [probes[i].s for i in mine]])
+        fields = [view.sample(rod.name, at, frame=k) for k in range(len(trajectory))]
+        positions = np.stack([f.positions for f in fields])
+        frames = np.stack([f.frames for f in fields])
+        tube = None
+        if tubes is not None:
+            tube = tube_topology(s, rod.length, rod.closed, section_profile(rod.section, tubes.sides))
+        n = len(s)
+        ends = [0] if rod.closed else [0, n - 1]
+        anchors = [f"{rod.name}/start", f"{rod.name}/end"][:len(ends)] + [f"{rod.name}/probe{i}" for i in mine]
+        pick = ends + list(range(n, len(at)))
+        indices = [] if tube is None else tube.triangles.ravel().tolist()
+        out.append(LoggedRod(rod.name, rod.closed, positions[:, :n], frames[:, :n], anchors, positions[:, pick],
+                             quaternions(frames[:, pick]), tube, indices))
+    return out
+
+
 def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict] = (),
                   tubes: BakeOptions | None = None, samples: int = 4, probes: Sequence[Probe] = (),
                   images: Iterable[tuple[float, bytes]] = (), metadata: dict[str, str] | None = None,
@@ -144,12 +185,13 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
     """
     foxglove, messages, channels, mcap = _foxglove()
     path = Path(path)
-    clock = timing(trajectory, fps) if len(trajectory) else None
-    seconds = clock.codes / clock.per_second if clock is not None else np.zeros(0)
-    options = tubes if tubes is not None else BakeOptions(samples=samples, skin=False)
-    rods = bake_rods(trajectory, options.with_changes(skin=False)) if len(trajectory) else []
-    probe_fields = [[trajectory.sample(p.rod, [p.s], frame=k) for p in probes] for k in range(len(trajectory))]
-    steps = solver_messages(trajectory, seconds, records) if len(trajectory) else []
+    if len(trajectory):
+        clock = timing(trajectory, fps)
+        seconds = clock.codes / clock.per_second
+        rods = logged_rods(trajectory, samples, probes, tubes)
+        steps = solver_messages(trajectory, seconds, records)
+    else:
+        seconds, rods, steps = np.zeros(0), [], []
 
     tmp = path.parent / f".tmp-{uuid.uuid4().hex}.mcap"
     context = foxglove.Context()
@@ -168,10 +210,9 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
                 solver_channel.log(step[1], log_time=_nanoseconds(step[0]))
                 step = next(pending, None)
             stamp = _timestamp(messages, ns)
-            entities = [_entity(messages, rod, k, stamp, tubes is not None) for rod in rods]
-            rods_channel.log(messages.SceneUpdate(entities=entities), log_time=ns)
-            frames_channel.log(messages.FrameTransforms(transforms=_transforms(messages, rods, k, stamp, probes,
-                                                                               probe_fields[k])), log_time=ns)
+            rods_channel.log(messages.SceneUpdate(entities=[_entity(messages, rod, k, stamp) for rod in rods]),
+                             log_time=ns)
+            frames_channel.log(messages.FrameTransforms(transforms=_transforms(messages, rods, k, stamp)), log_time=ns)
         while step is not None:
             solver_channel.log(step[1], log_time=_nanoseconds(step[0]))
             step = next(pending, None)
@@ -193,42 +234,29 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
     return path
 
 
-def _entity(messages, rod, k: int, stamp, with_tube: bool):
+def _entity(messages, rod: LoggedRod, k: int, stamp):
     """The SceneEntity of one rod in sample k: its centerline, and its tube."""
-    positions = rod.samples.positions[k]
-    kind = messages.LinePrimitiveLineType.LineLoop if rod.samples.closed else messages.LinePrimitiveLineType.LineStrip
+    positions = rod.positions[k]
+    kind = messages.LinePrimitiveLineType.LineLoop if rod.closed else messages.LinePrimitiveLineType.LineStrip
     line = messages.LinePrimitive(type=kind, thickness=2.0, scale_invariant=True, points=_points(messages, positions),
                                   color=messages.Color(**dict(zip("rgba", LINE_COLOR))))
     triangles = []
-    if with_tube:
-        points, _ = sweep(rod.tube, positions, rod.samples.frames[k])
+    if rod.tube is not None:
+        points, _ = sweep(rod.tube, positions, rod.frames[k])
         triangles.append(messages.TriangleListPrimitive(points=_points(messages, points),
-                                                        indices=rod.tube.triangles.ravel().tolist(),
+                                                        indices=rod.tube_indices,
                                                         color=messages.Color(**dict(zip("rgba", TUBE_COLOR)))))
     return messages.SceneEntity(timestamp=stamp, frame_id=WORLD, id=rod.name, lines=[line], triangles=triangles,
                                 metadata=[messages.KeyValuePair(key="rod", value=rod.name)])
 
 
-def _transforms(messages, rods, k: int, stamp, probes: Sequence[Probe], fields) -> list:
+def _transforms(messages, rods: Sequence[LoggedRod], k: int, stamp) -> list:
     """World -> section frames at the rods' ends and at the probes, in sample k."""
-    names, positions, frames = [], [], []
-    for rod in rods:
-        ends = ("start",) if rod.samples.closed else ("start", "end")
-        for end, i in zip(ends, (0, -1)):
-            names.append(f"{rod.name}/{end}")
-            positions.append(rod.samples.positions[k, i])
-            frames.append(rod.samples.frames[k, i])
-    for i, (probe, field) in enumerate(zip(probes, fields)):
-        names.append(f"{probe.rod}/probe{i}")
-        positions.append(field.positions[0])
-        frames.append(field.frames[0])
-    if not names:
-        return []
-    rotations = quaternions(np.array(frames)).tolist()  # (x, y, z, w): the frame's columns are i1, i2, i3
     return [messages.FrameTransform(timestamp=stamp, parent_frame_id=WORLD, child_frame_id=name,
                                     translation=messages.Vector3(x=p[0], y=p[1], z=p[2]),
                                     rotation=messages.Quaternion(x=r[0], y=r[1], z=r[2], w=r[3]))
-            for name, p, r in zip(names, np.array(positions).tolist(), rotations)]
+            for rod in rods for name, p, r in zip(rod.anchors, rod.anchor_positions[k].tolist(),
+                                                  rod.anchor_rotations[k].tolist())]
 
 
 def _points(messages, points: np.ndarray) -> list:

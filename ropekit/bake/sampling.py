@@ -12,6 +12,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from ..errors import BakeError
+from ..trajectory import Trajectory
 
 
 class RodSamples(NamedTuple):
@@ -99,3 +100,14 @@ def evaluate_bezier(control: np.ndarray, segment: np.ndarray, t: np.ndarray, clo
     t = np.asarray(t, dtype=float)[:, None]
     u = 1.0 - t
     return u**3 * p[:, 0] + 3 * u * u * t * p[:, 1] + 3 * u * t * t * p[:, 2] + t**3 * p[:, 3]
+
+
+def kinematic_view(trajectory: Trajectory) -> Trajectory:
+    """The same states, chart and load factors without rates and accelerations. Positions,
+    frames, strains and moments sampled from it are the trajectory's own; its forces lack the
+    inertia terms, which spares the force recovery's inertia integrals (two thirds of a sample's
+    cost) where only the geometry and the strains are wanted."""
+    from ..trajectory import Trajectory
+
+    return Trajectory(trajectory.model, trajectory.time, trajectory.q, load_factor=trajectory.load_factor,
+                      poles=trajectory.poles)

@@ -68,6 +68,7 @@ class FieldSampler:
         self._start_skew = skew(starts.curvatures)
         self._mass = None
         self._assembler = Assembler(self.mesh)
+        self._points: dict = {}  # (rod, s bytes) -> Points: the same s are sampled in every time sample
 
     def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None,
                      chart=None) -> np.ndarray:
@@ -96,6 +97,16 @@ class FieldSampler:
         length = (pts.xi * m.element_length[pts.element])[:, None]
         return m.mass_per_length[pts.element][:, None] * length * np.einsum("q,nqc->nc", wg, accel)
 
+    def rod_points(self, rod_index: int, s: np.ndarray) -> Points:
+        """The mesh's point operators at arc lengths s of a rod, kept for the last few s (they
+        depend on the reference only); callers only read them."""
+        key = (rod_index, s.tobytes())
+        if key not in self._points:
+            if len(self._points) >= 8:
+                self._points.clear()
+            self._points[key] = self.mesh.rod_points(rod_index, s)
+        return self._points[key]
+
     def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0,
                acceleration: np.ndarray | None = None, chart=None) -> Fields:
         """All fields of one rod at arc lengths s [m] in the state q (frames in `chart`,
@@ -103,7 +114,7 @@ class FieldSampler:
         (ndof,) in the force balance when given."""
         m = self.mesh
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        pts = m.rod_points(rod_index, s)
+        pts = self.rod_points(rod_index, s)
         chart = chart if chart is not None else m.reference_chart
         z = chart_z(m, chart, pts, q)
         poles = chart.at(pts.element)
