@@ -23,8 +23,8 @@ def stripe_image(width: int = 64, height: int = 8, dark: float = 0.2) -> np.ndar
     return np.broadcast_to(row[None, :, None], (height, width, 3)).copy()
 
 
-def png_bytes(image: np.ndarray) -> bytes:
-    """An 8-bit RGB PNG of `image` (height, width, 3) uint8."""
+def png_bytes(image: np.ndarray, level: int = 9) -> bytes:
+    """An 8-bit RGB PNG of `image` (height, width, 3) uint8, deflated at zlib `level`."""
     height, width, _ = image.shape
     rows = np.concatenate([np.zeros((height, 1), np.uint8), image.reshape(height, -1)], axis=1)
     raw = rows.tobytes()  # each row starts with filter type 0 (none)
@@ -33,4 +33,4 @@ def png_bytes(image: np.ndarray) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, level)) + chunk(b"IEND", b"")

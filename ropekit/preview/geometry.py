@@ -15,7 +15,7 @@ import numpy as np
 
 from ..bake.options import BakeOptions
 from ..bake.rods import bake_rods
-from ..bake.sampling import RodSamples
+from ..bake.sampling import RodSamples, kinematic_view
 from ..bake.tube import TubeTopology, sweep
 
 FIELD_TITLES = {
@@ -49,7 +49,7 @@ def rod_geometry(trajectory, samples: Sequence[int], per_element: int = 4, sides
     used = sorted({int(k) for k in samples})
     options = BakeOptions(samples=per_element, sides=sides, skin=False)
     return [RodGeometry(rod.name, rod.samples, rod.tube, {k: i for i, k in enumerate(used)})
-            for rod in bake_rods(trajectory, options, frames=used)]
+            for rod in bake_rods(kinematic_view(trajectory), options, frames=used)]
 
 
 def field_values(strains: np.ndarray, moments: np.ndarray, field: str) -> np.ndarray:

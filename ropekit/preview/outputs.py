@@ -27,6 +27,9 @@ from .timeline import Timeline, timeline
 COLOR_BAR_MARGIN = 0.24
 """The framing's margin when a colour bar takes the bottom of the image."""
 
+PNG_LEVEL = 6
+"""zlib level of the PNG frames: a 640x480 frame deflates in ~5 ms at 6, ~19 ms at 9 (2 % smaller)."""
+
 PREVIEW_DIR = "preview"
 MOVIE_NAME = "preview"
 _PREVIEW_FILE = re.compile(r"^(frame_\d+\.png|preview\.(mp4|gif))$")
@@ -127,7 +130,7 @@ def write_preview(trajectory, folder: str | os.PathLike, options: PreviewOptions
         if movie_name is not None:
             movie = MovieWriter(tmp / movie_name, plan.fps)
         for frame in render_frames(trajectory, options, run_fps, colliders):
-            data = png_bytes(frame.image) if options.frames or keep_images else b""
+            data = png_bytes(frame.image, PNG_LEVEL) if options.frames or keep_images else b""
             if options.frames:
                 name = f"frame_{frame.index:0{digits}d}.png"
                 (tmp / name).write_bytes(data)

@@ -53,19 +53,20 @@ def color_table(stops: np.ndarray, count: int = 256) -> np.ndarray:
 
 
 class Renderer:
-    """An off-screen plotter of `width` x `height` pixels with a `background` colour (RGB in [0, 1])."""
+    """An off-screen plotter making `width` x `height` images with a `background` colour (RGB in
+    [0, 1]). With `anti_aliasing` it renders at twice the size and averages each 2 x 2 block:
+    on Mesa's software rasterizer that costs about 4x a plain frame, where VTK's own SSAA pass
+    costs about 9x and 4x multisampling 6x (its FXAA needs a display)."""
 
     def __init__(self, width: int, height: int, background=(1.0, 1.0, 1.0), anti_aliasing: bool = True) -> None:
         pv = _pyvista()
         self._pv = pv
         self.size = (int(width), int(height))
-        self.plotter = pv.Plotter(off_screen=True, window_size=list(self.size), lighting="light kit")
+        self.factor = 2 if anti_aliasing else 1
+        window = [self.factor * self.size[0], self.factor * self.size[1]]
+        self.plotter = pv.Plotter(off_screen=True, window_size=window, lighting="light kit")
         self.plotter.set_background(tuple(background))
-        # multisampling costs ~8x a frame on a software rasterizer; VTK's FXAA needs a display
-        # (off screen it falls back to SSAA with a warning), so ask for SSAA: about 3x
         self.plotter.ren_win.SetMultiSamples(0)
-        if anti_aliasing:
-            self.plotter.enable_anti_aliasing("ssaa")
 
     def __enter__(self) -> "Renderer":
         return self
@@ -126,7 +127,7 @@ class Renderer:
         pv = self._pv
         cells = np.hstack([np.full((len(segments), 1), 2), segments]).ravel()
         self.plotter.add_mesh(pv.PolyData(np.asarray(points, dtype=float), lines=cells), color=tuple(color),
-                              lighting=False, line_width=1.0, reset_camera=False)
+                              lighting=False, line_width=float(self.factor), reset_camera=False)
 
     def add_mesh(self, vertices: np.ndarray, triangles: np.ndarray, color=COLLIDER_COLOR) -> None:
         """A static triangle mesh: vertices (V, 3) [m], triangles (F, 3) (a collider)."""
@@ -144,4 +145,14 @@ class Renderer:
         """Render and read back the frame: (height, width, 3) uint8, row 0 at the top."""
         self.plotter.renderer.ResetCameraClippingRange()
         self.plotter.render()
-        return np.asarray(self.plotter.screenshot(return_img=True))
+        image = np.asarray(self.plotter.screenshot(return_img=True))
+        return image if self.factor == 1 else box_filter(image, self.factor)
+
+
+def box_filter(image: np.ndarray, factor: int) -> np.ndarray:
+    """(h / f, w / f, 3) uint8: the mean of every f x f block of `image` (h, w, 3), rounded."""
+    total = np.zeros((image.shape[0] // factor, image.shape[1] // factor, image.shape[2]), dtype=np.uint16)
+    for i in range(factor):  # f^2 strided views (4 for f = 2), each a whole-image array operation
+        for j in range(factor):
+            total += image[i::factor, j::factor]
+    return ((total + factor * factor // 2) // (factor * factor)).astype(np.uint8)

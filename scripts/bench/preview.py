@@ -5,7 +5,8 @@ Rendering: the rope moves through prescribed states (a travelling helical wave w
 twist, no two frames alike), rendered by ropekit's preview (one plotter reused for every frame,
 stripes, ground grid, SSAA) and read back as an image; the first frame (plotter start-up) is
 timed apart. Side by side, in the same run: anti-aliasing off, the PNG encoding of each frame,
-and the baseline of a fresh plotter for every frame.
+the whole preview written (PNG frames and MP4), and the baseline of a fresh plotter for every
+frame.
 
 Run log: the shipped pendulum scene with 20 elements, run with and without its run.mcap in the
 same process, alternately, `--repeats` times each (the fastest of each is reported); the log's
@@ -30,7 +31,8 @@ import numpy as np
 
 import ropekit as rk
 from ropekit.bake.texture import png_bytes
-from ropekit.preview import PreviewOptions, render_frames
+from ropekit.preview import PreviewOptions, render_frames, write_preview
+from ropekit.preview.outputs import PNG_LEVEL
 from ropekit.preview.gl import require_gl
 from ropekit.run import run_scene
 from ropekit.runlog import StepRecorder, log_scene
@@ -66,12 +68,23 @@ def render(trajectory, options: PreviewOptions, encode: bool = False) -> dict:
     count = 0
     for frame in frames:
         if encode:
-            png_bytes(frame.image)
+            png_bytes(frame.image, PNG_LEVEL)
         count += 1
     done = time.perf_counter()
     per_frame = (done - first) / count
     return {"first_frame_s": round(first - start, 3), "frames": count, "s_per_frame": round(per_frame, 4),
             "frames_per_s": round(1.0 / per_frame, 1)}
+
+
+def whole_preview(trajectory, options: PreviewOptions) -> dict:
+    """write_preview end to end: sampling, set-up, rendering, PNG frames and the MP4."""
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        done = write_preview(trajectory, Path(folder) / "preview", options, run_fps=FPS)
+        wall = time.perf_counter() - start
+        size = sum(p.stat().st_size for p in (done.folder).iterdir())
+    return {"what": "write_preview: PNG frames and an MP4", "frames": len(done.frames), "wall_s": round(wall, 3),
+            "s_per_frame": round(wall / len(done.frames), 4), "bytes": size}
 
 
 def fresh_plotter_per_frame(trajectory, options: PreviewOptions, count: int) -> dict:
@@ -146,6 +159,7 @@ def main() -> None:
             "ropekit": ropekit_frames,
             "ropekit_no_anti_aliasing": render(trajectory, options.with_changes(anti_aliasing=False)),
             "ropekit_with_png_encoding": render(trajectory, options, encode=True),
+            "ropekit_whole_preview": whole_preview(trajectory, options),
             "baseline": fresh_plotter_per_frame(trajectory, options, args.baseline_frames),
         },
         "run_log": run_log_cost(args.elements, args.repeats),
