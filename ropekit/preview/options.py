@@ -39,7 +39,7 @@ class PreviewOptions:
     color_range: tuple[float, float] | None = None  # default: the field's range over the rendered frames
     samples: int = 4  # tube rings per element
     sides: int = 16  # segments around a round section
-    anti_aliasing: bool = True  # FXAA (cheap; multisampling costs several times the frame)
+    anti_aliasing: bool = True  # render at twice the size and average 2 x 2 blocks
 
     def __post_init__(self) -> None:
         for key, choices in (("mode", MODES), ("movie", MOVIE_FORMATS), ("color_by", FIELDS)):

@@ -3,7 +3,7 @@ and the cost of the MCAP run log as a share of a 20-element dynamic run. Prints 
 
 Rendering: the rope moves through prescribed states (a travelling helical wave with a varying
 twist, no two frames alike), rendered by ropekit's preview (one plotter reused for every frame,
-stripes, ground grid, SSAA) and read back as an image; the first frame (plotter start-up) is
+stripes, ground grid, 2x2 supersampling) and read back as an image; the first frame (plotter start-up) is
 timed apart. Side by side, in the same run: anti-aliasing off, the PNG encoding of each frame,
 the whole preview written (PNG frames and MP4), and the baseline of a fresh plotter for every
 frame.
@@ -155,7 +155,7 @@ def main() -> None:
         "cpus": os.cpu_count(),
         "render": {
             "size": "640x480", "nodes": args.nodes, "samples_per_element": options.samples, "sides": options.sides,
-            "contents": "stripes, ground grid, SSAA, smooth shading",
+            "contents": "stripes, ground grid, 2x2 supersampling, smooth shading",
             "ropekit": ropekit_frames,
             "ropekit_no_anti_aliasing": render(trajectory, options.with_changes(anti_aliasing=False)),
             "ropekit_with_png_encoding": render(trajectory, options, encode=True),
