@@ -933,7 +933,8 @@ RENDER = Table((
           "Field values [low, high] at the ends of the colour bar (default: the range over the rendered frames)."),
     Field("samples", Integer(1, 64), _RENDER_DEFAULTS.samples, "", "Tube rings per element."),
     Field("sides", Integer(3, 256), _RENDER_DEFAULTS.sides, "", "Segments around a round section."),
-    Field("anti_aliasing", Boolean(), _RENDER_DEFAULTS.anti_aliasing, "-", "Smooth edges: render at twice the size and average (about 3x the time)."),
+    Field("anti_aliasing", Boolean(), _RENDER_DEFAULTS.anti_aliasing, "-",
+          "Smooth edges: render at twice the size and average (about 3x the time)."),
 ), doc="How the preview of `preview = true` (and the default of `ropekit preview`) is rendered (see docs/preview.md).")
 
 LOG = Table((
