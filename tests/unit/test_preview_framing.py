@@ -225,7 +225,8 @@ def test_scene_keys_for_the_preview_and_the_log():
 
 @pytest.mark.parametrize("extra, message", [
     ("[output.render]\nwidth = 641\n", "scene.toml: output.render: an mp4 needs an even width and height, got 641x480"),
-    ("[output.render]\ncolour = [1, 0, 0]\n", "scene.toml: output.render: unknown key 'colour' (did you mean 'color'?)"),
+    ("[output.render]\ncolour = [1, 0, 0]\n",
+     "scene.toml: output.render: unknown key 'colour' (did you mean 'color'?)"),
     ("[output.render]\ncolor_by = \"stress\"\n", "scene.toml: output.render.color_by: unknown color_by 'stress'"),
     ("[output.render]\ncolor_range = [2, 1]\n", "scene.toml: output.render.color_range[1]: must be increasing"),
     ("[output.render]\nheight = 8\n", "scene.toml: output.render.height: must be an integer in [16, 8192], got 8"),
