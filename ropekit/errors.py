@@ -58,8 +58,12 @@ class PreviewError(ModelError):
 
 
 class RenderError(RopekitError, RuntimeError):
-    """Rendering that cannot run on this machine: no working OpenGL, or pyvista or imageio
-    missing."""
+    """Rendering that cannot run on this machine: no working OpenGL."""
+
+
+class DependencyError(RopekitError, ImportError):
+    """A package that this feature needs is not installed; the message says which and how to
+    install it."""
 
 
 class RunLogError(ResultError):

@@ -36,7 +36,7 @@ from .bake.sampling import kinematic_view, sample_arc_lengths
 from .bake.skin import quaternions
 from .bake.timing import timing
 from .bake.tube import TubeTopology, section_profile, sweep, tube_topology
-from .errors import RenderError, RunLogError
+from .errors import DependencyError, RunLogError
 
 RUN_LOG = "run.mcap"
 WORLD = "world"
@@ -278,7 +278,7 @@ def _foxglove():
         import foxglove
         from foxglove import channels, mcap, messages
     except ImportError as exc:  # a dependency; a broken install still gets a clear message
-        raise RenderError("run logs need foxglove-sdk: pip install foxglove-sdk") from exc
+        raise DependencyError("run logs need foxglove-sdk: pip install foxglove-sdk") from exc
     return foxglove, messages, channels, mcap
 
 

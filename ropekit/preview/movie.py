@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RenderError
+from ..errors import DependencyError, PreviewError
 
 
 def _imageio():
@@ -22,7 +22,8 @@ def _imageio():
         import imageio.v2 as imageio
         import imageio.v3 as iio
     except ImportError as exc:
-        raise RenderError("preview movies need imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg") from exc
+        raise DependencyError("preview movies need imageio and imageio-ffmpeg: "
+                              "pip install imageio imageio-ffmpeg") from exc
     return imageio, iio
 
 
@@ -33,7 +34,7 @@ class MovieWriter:
         self.path = Path(path)
         self.kind = self.path.suffix.lower().lstrip(".")
         if self.kind not in ("mp4", "gif"):
-            raise RenderError(f"{self.path}: movies are .mp4 or .gif files")
+            raise PreviewError(f"{self.path}: movies are .mp4 or .gif files")
         self.fps = float(fps)
         self.tmp = self.path.parent / f".tmp-{uuid.uuid4().hex}.{self.kind}"
         self.frames: list[np.ndarray] = []  # a GIF is written at once (its palette spans all frames)
@@ -45,7 +46,7 @@ class MovieWriter:
                     self.tmp, format="FFMPEG", mode="I", fps=self.fps, codec="libx264", pixelformat="yuv420p",
                     macro_block_size=2, ffmpeg_log_level="error", output_params=["-threads", "1"])
             except (ImportError, RuntimeError) as exc:  # no ffmpeg binary
-                raise RenderError(f"cannot write {self.path.name}: {exc} (pip install imageio-ffmpeg)") from exc
+                raise DependencyError(f"cannot write {self.path.name}: {exc} (pip install imageio-ffmpeg)") from exc
 
     def append(self, image: np.ndarray) -> None:
         if self.writer is not None:

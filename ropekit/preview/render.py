@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..bake.tube import TubeTopology
-from ..errors import RenderError
+from ..errors import DependencyError
 from .framing import Camera
 from .gl import configure_environment
 
@@ -40,7 +40,7 @@ def _pyvista():
     try:
         import pyvista
     except ImportError as exc:  # a core dependency; a broken install still gets a clear message
-        raise RenderError("previews need pyvista and vtk: pip install pyvista vtk") from exc
+        raise DependencyError("previews need pyvista and vtk: pip install pyvista vtk") from exc
     return pyvista
 
 
