@@ -316,7 +316,11 @@ def read_run_log(path: str | os.PathLike) -> RunLog:
     library, schemas, known, counts, spans, metadata = "", {}, {}, {}, {}, {}
     seen_footer, read = False, 0
     try:
-        with open(path, "rb") as fh:
+        fh = open(path, "rb")
+    except OSError as exc:
+        raise RunLogError(f"{path}: cannot read the file: {exc.strerror or exc}") from None
+    try:
+        with fh:
             for record in StreamReader(fh, skip_magic=False).records:
                 if isinstance(record, Header):
                     library = record.library
