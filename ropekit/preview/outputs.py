@@ -152,12 +152,15 @@ def write_preview(trajectory, folder: str | os.PathLike, options: PreviewOptions
 
 def preview_scene(folder: str | os.PathLike, scene, trajectory, options: PreviewOptions | None = None,
                   path: str | os.PathLike | None = None, keep_images: bool = False) -> Preview:
-    """The preview of a scene's run: `options` (default the scene's [output.preview]) written to
-    `path` (default FOLDER/preview), at the run's fps unless the options give one."""
+    """The preview of a scene's run: `options` (default the scene's [output.render]) written to
+    `path` (default FOLDER/preview), at the run's fps unless the options give one (a static
+    run's load steps at its [output.bake] fps, as in its bake and its run log)."""
     options = scene.output.render if options is None else options
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
-    fps = scene.analysis.settings.fps if scene.analysis.kind == "dynamic" else None
-    return write_preview(trajectory, path, options, fps, keep_images=keep_images)
+    if scene.analysis.kind == "dynamic":
+        return write_preview(trajectory, path, options, scene.analysis.settings.fps, keep_images=keep_images)
+    options = options.with_changes(fps=options.fps or scene.output.bake.fps)
+    return write_preview(trajectory, path, options, keep_images=keep_images)
 
 
 def check_folder(folder: Path) -> None:
