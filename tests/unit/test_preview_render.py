@@ -366,7 +366,9 @@ def test_no_opengl_is_one_line_not_a_crash(swing, tmp_path):
     env = {**os.environ, "__EGL_VENDOR_LIBRARY_FILENAMES": str(tmp_path / "none.json"),
            "VTK_DEFAULT_OPENGL_WINDOW": "vtkEGLRenderWindow"}
     reason = try_render(env)
-    assert reason is not None and "crashed" in reason and "libegl1" in reason
+    if reason is None:  # an EGL that does not go through libglvnd's vendor files
+        pytest.skip("could not break EGL here by hiding its vendor library")
+    assert "crashed" in reason and "libegl1" in reason
     proc = subprocess.run([sys.executable, "-m", "ropekit", "preview", str(swing), "-o", str(tmp_path / "p")],
                           env={**env, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1, proc.stderr
