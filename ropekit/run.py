@@ -175,6 +175,10 @@ def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: s
             "energy": {key.split("/", 1)[1]: value for key, value in (trajectory.series.items() if done else ())
                        if key.startswith("energy/")},
         }
+        contact = {key.split("/", 1)[1]: value for key, value in (trajectory.series.items() if done else ())
+                   if key.startswith("contact/")}
+        if contact:  # per frame: active pairs, smallest gap [m], total contact force [N]
+            body["contact"] = contact
     else:
         steps = []
         if done:

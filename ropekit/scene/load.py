@@ -15,6 +15,7 @@ import re
 import tomllib
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
@@ -26,6 +27,7 @@ from ..model import (
     Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
     Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
 )
+from ..model.colliders import Box, Capsule, ContactSettings, MeshCollider, Plane, Sphere
 from ..preview.options import PreviewOptions
 from ..solvers.dynamic import DynamicSettings
 from ..solvers.static import StaticSettings
@@ -212,9 +214,18 @@ class _Builder:
         constraints = [self.constraint(c, ("constraints", i)) for i, c in enumerate(data["constraints"])]
         loads = [self.load(item, ("loads", i)) for i, item in enumerate(data["loads"])]
         damping = self.damping(data["damping"])
+        colliders = [self.collider(c, ("colliders", i)) for i, c in enumerate(data["colliders"])]
+        contact = None
+        if data["contact"] is not None:
+            c = data["contact"]
+            with self.at(("contact",)):
+                contact = ContactSettings(c["friction"], c["thickness"], c["dhat"], c["stiffness"], c["segments"])
         with self.at(()):
             model = Model(tuple(self.rods.values()), tuple(constraints), tuple(loads),
-                          np.array(data["scene"]["gravity"]), name, damping)
+                          np.array(data["scene"]["gravity"]), name, damping, tuple(colliders), contact)
+        if model.has_contact:
+            with self.at(("colliders",) if colliders else ("rods",)):
+                model.contact_system.check(model.mesh.rest_state, "rest")
         if constraints:
             with self.at(("constraints",)):
                 # moving supports may meet only later: check at t = 0 and at the motions' times
@@ -277,7 +288,8 @@ class _Builder:
         if not all(math.isfinite(x) for x in stiffness) or not all(x > 0 for x in stiffness[:3]):
             self.fail(path, "the stiffness (E A, G J, E I) or the mass per length is out of range")
         with self.at(path):
-            return Rod(key, centerline, section, material, r["elements"], r["twist_turns"])
+            return Rod(key, centerline, section, material, r["elements"], r["twist_turns"], r["self_contact"],
+                       r["contact_radius"])
 
     def usd_centerline(self, c: dict, path: KeyPath):
         """A centerline read from a BasisCurves prim; a file name is relative to the scene's folder."""
@@ -289,6 +301,26 @@ class _Builder:
                                        section_roll=math.radians(c["section_roll"]))
         except UsdError as exc:
             self.fail(path + (exc.field,), str(exc))
+
+    def collider(self, c: dict, path: KeyPath):
+        """A collider of `[[colliders]]`; mesh files resolve against the scene file's folder."""
+        kind = c["kind"]
+        with self.at(path):
+            if kind == "plane":
+                return Plane(point=c["point"], normal=c["normal"], friction=c["friction"])
+            if kind == "sphere":
+                return Sphere(center=c["center"], radius=c["radius"], friction=c["friction"])
+            if kind == "capsule":
+                return Capsule(a=c["a"], b=c["b"], radius=c["radius"], friction=c["friction"])
+            if kind == "box":
+                return Box(center=c["center"], size=c["size"], rotation=c["rotation"], friction=c["friction"])
+        file = Path(c["file"])
+        if not file.is_absolute():
+            file = Path(self.source).resolve().parent / file
+        with self.at(path + ("file",)):
+            if not file.is_file():
+                raise ModelError(f"no such mesh file: {str(file)!r}")
+            return MeshCollider.from_file(file, c["scale"], c["translation"], c["rotation"], friction=c["friction"])
 
     def rod_named(self, name: str, path: KeyPath) -> Rod:
         if name not in self.rods:

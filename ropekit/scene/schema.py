@@ -326,6 +326,22 @@ class Numbers(Type):
 
 
 @dataclass(frozen=True)
+class Quaternion(Type):
+    """A rotation as a quaternion [w, x, y, z], normalized to unit length."""
+
+    text = "[w, x, y, z]"
+
+    def convert(self, value, path):
+        if not isinstance(value, (list, tuple)) or len(value) != 4:
+            raise Invalid(path, f"expected a quaternion [w, x, y, z] (4 numbers), got {describe(value)}")
+        quat = tuple(as_float(x, path + (k,)) for k, x in enumerate(value))
+        norm = math.hypot(*quat)
+        if not (norm > 0 and math.isfinite(norm)):
+            raise Invalid(path, "must be a non-zero quaternion, got [0, 0, 0, 0]")
+        return tuple(x / norm for x in quat)
+
+
+@dataclass(frozen=True)
 class QuaternionList(Type):
     """An array of rotations as quaternions [w, x, y, z], each normalized to unit length."""
 
@@ -334,16 +350,7 @@ class QuaternionList(Type):
     def convert(self, value, path):
         if not isinstance(value, (list, tuple)):
             raise Invalid(path, f"expected an array of quaternions [w, x, y, z], got {describe(value)}")
-        out = []
-        for i, item in enumerate(value):
-            if not isinstance(item, (list, tuple)) or len(item) != 4:
-                raise Invalid(path + (i,), f"expected a quaternion [w, x, y, z] (4 numbers), got {describe(item)}")
-            quat = tuple(as_float(x, path + (i, k)) for k, x in enumerate(item))
-            norm = math.hypot(*quat)
-            if not (norm > 0 and math.isfinite(norm)):
-                raise Invalid(path + (i,), "must be a non-zero quaternion, got [0, 0, 0, 0]")
-            out.append(tuple(x / norm for x in quat))
-        return tuple(out)
+        return tuple(Quaternion().convert(item, path + (i,)) for i, item in enumerate(value))
 
 
 # ----------------------------------------------------------------------------- structure
@@ -686,6 +693,8 @@ ROD = Table((
     Field("elements", Integer(1, MAX_ELEMENTS), unit="", doc="Number of equal elements."),
     Field("section", SECTION, unit="", doc="Cross section (see below)."),
     Field("centerline", CENTERLINE, unit="", doc="Reference centerline (see below)."),
+    Field("self_contact", Boolean(), False, "-", "The rod may not pass through itself (contact)."),
+    Field("contact_radius", POSITIVE, None, "m", "Thickness for contact (default: the section's bounding radius)."),
     Field("twist_turns", Integer(-10_000, 10_000), 0, "",
           "Closed rods only: whole turns of twist closed into the ring (its linking number relative "
           "to the reference frames)."),
@@ -964,6 +973,50 @@ OUTPUT = Table((
     Field("render", RENDER, {}, "", "`[output.render]`: how the preview is rendered."),
 ), doc="Where results go.")
 
+_FRICTION = Field("friction", NON_NEGATIVE, None, "-",
+                  "Coulomb coefficient with the rods (default: `[contact] friction`; friction is not "
+                  "applied yet, see docs/contact.md).")
+
+COLLIDER = Tagged("kind", {
+    "plane": Table((
+        Field("point", Vector(), [0.0, 0.0, 0.0], "m", "A point of the plane."),
+        Field("normal", Vector(nonzero=True), [0.0, 0.0, 1.0], "-", "Outward normal: the solid lies behind it."),
+        _FRICTION,
+    ), doc="A solid half space (a floor)."),
+    "sphere": Table((
+        Field("center", Vector(), unit="m", doc="Centre."),
+        Field("radius", POSITIVE, unit="m", doc="Radius."),
+        _FRICTION,
+    ), doc="A solid ball."),
+    "capsule": Table((
+        Field("a", Vector(), unit="m", doc="One end of the axis."),
+        Field("b", Vector(), unit="m", doc="The other end."),
+        Field("radius", POSITIVE, unit="m", doc="Radius about the axis."),
+        _FRICTION,
+    ), doc="All points within `radius` of the segment from `a` to `b`."),
+    "box": Table((
+        Field("center", Vector(), unit="m", doc="Centre."),
+        Field("size", Vector(), unit="m", doc="Edge lengths [x, y, z] before the rotation."),
+        Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z]."),
+        _FRICTION,
+    ), doc="A solid box."),
+    "mesh": Table((
+        Field("file", String(), unit="", doc="OBJ, STL or PLY file (relative to the scene file)."),
+        Field("scale", POSITIVE, 1.0, "-", "Uniform scale, applied first."),
+        Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
+        Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
+        _FRICTION,
+    ), doc="A triangle surface read with trimesh."),
+}, doc="Rigid obstacles, picked by `kind`. Static: they do not move.")
+
+CONTACT = Table((
+    Field("friction", NON_NEGATIVE, 0.0, "-", "Default Coulomb coefficient of every pair (not applied yet)."),
+    Field("thickness", POSITIVE, None, "m", "Contact radius of every rod (default: each rod's, the largest wins)."),
+    Field("dhat", POSITIVE, None, "m", "Gap at which the barrier starts to push (default: 1% of the thickness)."),
+    Field("stiffness", POSITIVE, None, "-", "Barrier stiffness (default: from the rods' weight, see docs/contact.md)."),
+    Field("segments", Integer(1, 64), 4, "", "Straight sub-segments per element in the contact geometry."),
+), doc="How contact is resolved. With `[contact]` present, different rods also contact each other.")
+
 SCENE = Table((
     Field("scene", SCENE_TABLE, {}, "", "`[scene]`: name and gravity."),
     Field("materials", NamedTables(MATERIAL), unit="", doc="`[materials.NAME]`: materials by name."),
@@ -971,6 +1024,9 @@ SCENE = Table((
     Field("constraints", ArrayOf(CONSTRAINT), [], "", "`[[constraints]]`: how the rods are held."),
     Field("loads", ArrayOf(LOAD), [], "", "`[[loads]]`: forces and moments."),
     Field("damping", DAMPING, None, "", "`[damping]`: Rayleigh damping for dynamics (default: none)."),
+    Field("colliders", ArrayOf(COLLIDER), [], "", "`[[colliders]]`: obstacles the rods touch but never pass."),
+    Field("contact", CONTACT, None, "", "`[contact]`: contact settings (default: contact with colliders and "
+          "self-contacting rods only)."),
     Field("analysis", ANALYSIS, {}, "", "`[analysis]`: what to compute (default: static)."),
     Field("output", OUTPUT, {}, "", "`[output]`: where results go."),
 ), doc="Only `[materials]` and `[rods]` are required.")

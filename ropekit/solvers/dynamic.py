@@ -320,7 +320,7 @@ class DynamicSolver:
         state = self.initial_state()
         n_frames = int(math.floor(s.duration * s.fps + 1e-9))
         frames = [state]
-        energy = [dict(self.energies(state), driver_work=0.0)]
+        energy = [dict(self.energies(state), driver_work=0.0, **self._contact_stats(state))]
         steps: list[dict] = []
         driver_work = 0.0
         dt = min(s.dt, s.max_step)
@@ -358,14 +358,21 @@ class DynamicSolver:
             if abs(state.t - t_frame) <= 1e-9 * max(h, 1e-12):
                 state.t = t_frame
                 frames.append(state)
-                energy.append(dict(self.energies(state), driver_work=driver_work))
+                energy.append(dict(self.energies(state), driver_work=driver_work, **self._contact_stats(state)))
                 if progress is not None:
                     progress(state.t, s.duration, info)
                 frame += 1
         return self._trajectory(frames, energy, steps, "completed", "", wall)
 
+    def _contact_stats(self, state: State) -> dict:
+        """Active contact pairs, smallest gap [m] and total contact force [N] of a frame."""
+        if self.problem.contact is None:
+            return {}
+        c = self.problem.contact.state(state.q)
+        return {"contact/pairs": float(c.pairs), "contact/min_gap": c.min_gap, "contact/force": c.force}
+
     def _trajectory(self, frames, energy, steps, status, message, wall) -> Trajectory:
-        series = {f"energy/{k}": np.array([e[k] for e in energy]) for k in energy[0]}
+        series = {(k if "/" in k else f"energy/{k}"): np.array([e[k] for e in energy]) for k in energy[0]}
         return Trajectory(
             self.model, np.array([f.t for f in frames]), np.array([f.q for f in frames]), steps,
             status, message, _time.perf_counter() - wall, load_factor=np.ones(len(frames)),
