@@ -5,7 +5,9 @@ a clamp adds a . n1 = a . n2 = 0 for two unit vectors normal to the held tangent
 phi for the roll, a fix prescribes named unknowns, and a socket joint (Eq. 24) equates global
 positions of two rods. Rows that share DOFs form a block; each block's solutions are
 q_S = q_p + Z_S y_S with Z_S an orthonormal null-space basis from the SVD. All prescribed
-motion scales with the load factor lam, so lam = 0 is the reference state.
+motion scales with the load factor lam, so lam = 0 is the reference state: a clamp's `rotate`
+turns its held frame by lam * angle, and a clamp that may `slide` holds only the two position
+components normal to its slide direction.
 """
 
 from __future__ import annotations
@@ -72,6 +74,21 @@ def _roll(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> float:
     return math.atan2(bx * dx + by * dy + bz * dz, bx * cx + by * cy + bz * cz)
 
 
+def _normals(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors normal to the unit `direction` and to each other (plain floats: this
+    runs for every evaluation of the rows)."""
+    x, y, z = (float(c) for c in direction)
+    if abs(x) <= abs(y) and abs(x) <= abs(z):  # cross with the axis most normal to it
+        n1 = (0.0, z, -y)
+    elif abs(y) <= abs(z):
+        n1 = (-z, 0.0, x)
+    else:
+        n1 = (y, -x, 0.0)
+    size = math.sqrt(n1[0] ** 2 + n1[1] ** 2 + n1[2] ** 2)
+    a, b, c = n1[0] / size, n1[1] / size, n1[2] / size
+    return np.array([a, b, c]), np.array([y * c - z * b, z * a - x * c, x * b - y * a])
+
+
 class _Item(NamedTuple):
     """Per-constraint data computed once: where it acts and the operators there."""
 
@@ -111,7 +128,10 @@ class ConstraintSystem:
             held = _clamp_frame(con, pts.frames[0]) if isinstance(con, Clamp) else None
             items.append(_Item(con, tag, pts, node_dofs, other, np.unique(dofs), held))
         self.items = items
-        self.moving = any(getattr(it.constraint, "motion", None) is not None for it in items)
+        # a prescribed rotation moves with lam and its held roll takes the branch near the state,
+        # which a cache keyed by lam would not see
+        self.moving = any(getattr(it.constraint, "motion", None) is not None or
+                          getattr(it.constraint, "rotate", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
         self._cache: dict = {}
 
@@ -155,15 +175,21 @@ class ConstraintSystem:
                 target = r0 if con.position is None else np.asarray(con.position, dtype=float)
                 if con.motion is not None:
                     target = con.motion.position(time, target)
-                d = t0 @ (lam * (target - r0))
-                rows += [Row(dofs, pts.H[0, c], d[c], tag) for c in range(3)]
+                if getattr(con, "slide", None) is None:
+                    d = t0 @ (lam * (target - r0))
+                    rows += [Row(dofs, pts.H[0, c], d[c], tag) for c in range(3)]
+                else:  # free along `slide`: hold the two global components normal to it
+                    for n in _normals(con.slide):
+                        rows.append(Row(dofs, (t0 @ n) @ pts.H[0], float(n @ (lam * (target - r0))), tag))
             if isinstance(con, Clamp):
                 held = it.held
                 if con.motion is not None:
                     held = held @ con.motion.matrix(time).T  # rows turned by the motion
-                if lam != 1.0:
+                if lam != 1.0 and not np.array_equal(held, t0):
                     rot = Rotation.from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
                     held = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
+                if con.rotate is not None:
+                    held = held @ con.rotate.matrix(lam).T  # rows turned by lam * angle
                 local = held @ t0.T  # held frame in reference components, rows
                 g_a = pts.G[0, 0:3]
                 # tangent direction: a . n = 0 for the two section axes of the held frame

@@ -78,12 +78,41 @@ class Pin:
 
 
 @dataclass(frozen=True, eq=False)
+class Rotate:
+    """A prescribed rotation about a global `axis` through the held point by `angle` [rad] at
+    full load; at load factor lam the held frame is turned by lam * angle (any number of turns)."""
+
+    axis: np.ndarray
+    angle: float
+
+    def __post_init__(self) -> None:
+        axis = _vec3(self.axis, "rotate axis")
+        if np.linalg.norm(axis) < 1e-12:
+            raise ModelError(f"rotate axis must be a non-zero vector, got {self.axis!r}")
+        if isinstance(self.angle, bool) or not isinstance(self.angle, (int, float, np.floating)) \
+                or not np.isfinite(self.angle):
+            raise ModelError(f"rotate angle must be a finite number of radians, got {self.angle!r}")
+        object.__setattr__(self, "axis", axis / np.linalg.norm(axis))
+        object.__setattr__(self, "angle", float(self.angle))
+
+    def matrix(self, lam: float) -> np.ndarray:
+        """The rotation by lam * angle about the axis (3, 3), Rodrigues' formula."""
+        c, s = np.cos(lam * self.angle), np.sin(lam * self.angle)
+        k = self.axis
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        return c * np.eye(3) + s * kx + (1.0 - c) * np.outer(k, k)
+
+
+@dataclass(frozen=True, eq=False)
 class Clamp:
     """A pin plus the tangent direction and the section's roll at `at` (axial stretch stays free).
 
     `direction` (global, default the reference tangent) and `roll` [rad] about it set the held
     frame; with both defaults the section keeps its reference orientation. A `motion` turns the
     held frame and moves the held point over time (a spinning hub, an animated handle).
+    In statics, `rotate` turns the held frame about a global axis by an angle proportional to
+    the load factor (a twist that grows with the load), and `slide` (global) frees the held
+    point along a direction: only its two components normal to `slide` are held.
     """
 
     rod: str
@@ -92,6 +121,15 @@ class Clamp:
     direction: np.ndarray | None = None
     roll: float = 0.0
     motion: Motion | None = None
+    rotate: Rotate | None = None
+    slide: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.slide is not None:
+            slide = _vec3(self.slide, "clamp slide")
+            if np.linalg.norm(slide) < 1e-12:
+                raise ModelError(f"clamp slide must be a non-zero direction, got {self.slide!r}")
+            object.__setattr__(self, "slide", slide / np.linalg.norm(slide))
 
 
 @dataclass(frozen=True, eq=False)
