@@ -60,7 +60,7 @@ class ArcLengthSettings:
     initial_step: float = 0.05
     max_step: float = 0.1
     min_step: float = 1e-6
-    target_iterations: int = 4
+    target_iterations: int = 6
     max_iterations: int = 20
     max_points: int = 2000
     residual_tolerance: float = 1e-9
