@@ -21,6 +21,7 @@ import numpy as np
 
 from .errors import ConvergenceError
 from .scene.load import Scene
+from .solvers.arclength import critical_points, solve_arclength
 from .solvers.dynamic import solve_dynamic
 from .solvers.static import solve_static
 from .trajectory import Trajectory
@@ -52,9 +53,14 @@ def _dynamic(scene: Scene, progress: Progress | None) -> Trajectory:
     return solve_dynamic(scene.model, settings, progress=report)
 
 
+def _arclength(scene: Scene, progress: Progress | None) -> Trajectory:
+    return solve_arclength(scene.model, scene.analysis.settings, progress=progress)
+
+
 _SOLVERS: dict[str, Callable[[Scene, Progress | None], Trajectory]] = {
     "static": _static,
     "dynamic": _dynamic,
+    "arclength": _arclength,
 }
 """The solver of each analysis kind (the schema's ANALYSIS variants)."""
 
@@ -153,7 +159,27 @@ def summary(scene: Scene, trajectory: Trajectory | None, status: str, message: s
             "result": RESULT_FILE if done else None,
             "steps": steps,
         }
+    if scene.analysis.kind == "arclength":
+        body["path"] = _path(scene, trajectory) if done else None
     return _plain({**head, **body, "probes": probes})
+
+
+def _path(scene: Scene, trajectory: Trajectory) -> dict[str, Any]:
+    """An arc-length path as columns: load factor, arc length, stability per point, the critical
+    points crossed, and each probe's position, forces and moments at every point."""
+    probes = []
+    for probe in scene.output.probes:
+        fields = [trajectory.sample(probe.rod, [probe.s], frame=i) for i in range(len(trajectory))]
+        probes.append({"rod": probe.rod, "at": probe.at, "s": probe.s,
+                       **{key: [getattr(f, key)[0] for f in fields] for key in ("positions", "forces", "moments")}})
+    return {
+        "load_factor": trajectory.time,
+        "arc_length": trajectory.series.get("path/arc_length"),
+        "negative_eigenvalues": trajectory.series.get("stability/negative"),
+        "eigenvalues": trajectory.series.get("stability/eigenvalues"),
+        "critical_points": critical_points(trajectory),
+        "probes": probes,
+    }
 
 
 def _plain(value: Any) -> Any:

@@ -24,8 +24,9 @@ from ..constraints import reduce
 from ..errors import ModelError, SceneError, UsdError
 from ..model import (
     Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
-    Model, Pin, PointForce, PointMoment, Rod, Spin, circle, ellipse, rectangle, tube,
+    Model, Pin, PointForce, PointMoment, Rod, Rotate, Spin, circle, ellipse, rectangle, tube,
 )
+from ..solvers.arclength import ArcLengthSettings
 from ..solvers.dynamic import DynamicSettings
 from ..solvers.static import StaticSettings
 from .schema import SCENE, Invalid, KeyPath, format_path, suggest
@@ -33,10 +34,10 @@ from .schema import SCENE, Invalid, KeyPath, format_path, suggest
 
 @dataclass(frozen=True)
 class Analysis:
-    """What to compute: `kind` ("static" or "dynamic") and the solver's settings."""
+    """What to compute: `kind` ("static", "dynamic" or "arclength") and the solver's settings."""
 
     kind: str
-    settings: StaticSettings | DynamicSettings
+    settings: StaticSettings | DynamicSettings | ArcLengthSettings
 
 
 @dataclass(frozen=True)
@@ -163,7 +164,14 @@ def _dynamic(p: dict) -> DynamicSettings:
     )
 
 
-_ANALYSES = {"static": _static, "dynamic": _dynamic}
+def _arclength(p: dict) -> ArcLengthSettings:
+    return ArcLengthSettings(target=p["target"], initial_step=p["initial_step"], max_step=p["max_step"],
+                             min_step=p["min_step"], target_iterations=p["target_iterations"],
+                             max_iterations=p["max_iterations"], max_points=p["max_points"],
+                             residual_tolerance=p["tolerance"], eigenvalues=p["eigenvalues"], chart=p["chart"])
+
+
+_ANALYSES = {"static": _static, "dynamic": _dynamic, "arclength": _arclength}
 """Builders of the solver settings per analysis kind (the schema's ANALYSIS variants)."""
 
 
@@ -330,8 +338,13 @@ class _Builder:
         if kind == "pin":
             return Pin(c["rod"], c["at"], _array(c["position"]), self.motion(c, path))
         if kind == "clamp":
-            return Clamp(c["rod"], c["at"], _array(c["position"]), _array(c["direction"]), math.radians(c["roll"]),
-                         self.motion(c, path))
+            rotate = c["rotate"]
+            if rotate is not None:
+                with self.at(path + ("rotate",)):
+                    rotate = Rotate(np.array(rotate["axis"]), math.radians(rotate["angle"]))
+            with self.at(path):
+                return Clamp(c["rod"], c["at"], _array(c["position"]), _array(c["direction"]),
+                             math.radians(c["roll"]), self.motion(c, path), rotate, _array(c["slide"]))
         if kind == "fix":
             with self.at(path + ("at",)):
                 self.rods[c["rod"]].node_at(s, "arc length")

@@ -25,6 +25,7 @@ from ..bake.skin import JOINT_PLACEMENTS
 from ..bake.space import UP_AXES
 from ..fem.chart import CHARTS
 from ..model.model import DOF_NAMES
+from ..solvers.arclength import ArcLengthSettings
 from ..solvers.dynamic import INTEGRATORS, STARTS, DynamicSettings
 from ..solvers.static import StaticSettings
 
@@ -732,6 +733,12 @@ MOTION = Tagged("kind", {"spin": SPIN, "keyframes": KEYFRAMES},
 
 _NO_MOTION = (("motion", "only a pin or a clamp can move (motion); this constraint is fixed in time"),)
 
+ROTATE = Table((
+    Field("axis", Vector(nonzero=True), unit="-", doc="Axis of rotation, global; it passes through the held point (right-handed)."),
+    Field("angle", FINITE, unit="deg", doc="Angle at full load; at load factor lam the frame is turned by lam * angle (any number of turns)."),
+), doc="A prescribed rotation of a clamp's held frame that scales with the load factor, like the loads: a "
+       "twist controlled by a static or arc-length analysis.")
+
 CONSTRAINT = Tagged("kind", {
     "pin": Table((
         _rod_field(), _AT,
@@ -746,6 +753,10 @@ CONSTRAINT = Tagged("kind", {
         Field("roll", FINITE, 0.0, "deg", "Roll of the section about the held direction."),
         Field("motion", MOTION, None, "",
               "Moves and turns the held frame over time: a spin or keyframes (see below)."),
+        Field("rotate", ROTATE, None, "",
+              "Statics: turns the held frame about a global axis by an angle that grows with the load (see below)."),
+        Field("slide", Vector(nonzero=True), None, "-",
+              "Frees the held point along this global direction (the force along it vanishes)."),
     ), doc="Holds a point, the tangent direction and the section's roll; axial stretch stays free."),
     "fix": Table((
         _rod_field(),
@@ -856,7 +867,42 @@ _STATIC = Table((
     for f in _DYNAMIC.fields if f.name not in ("load_steps", "max_iterations", "tolerance", "line_search", "chart")
 ))
 
-ANALYSIS = Tagged("kind", {"static": _STATIC, "dynamic": _DYNAMIC},
+_ARCLENGTH_DEFAULTS = ArcLengthSettings()
+
+_ARCLENGTH = Table((
+    Field("target", POSITIVE, _ARCLENGTH_DEFAULTS.target, "-",
+          "Load factor to stop at (loads, prescribed displacements and rotations scale with it)."),
+    Field("initial_step", POSITIVE, _ARCLENGTH_DEFAULTS.initial_step, "-",
+          "First step, as a load-factor increment along the initial tangent."),
+    Field("max_step", POSITIVE, _ARCLENGTH_DEFAULTS.max_step, "-",
+          "Largest step, in the same units (the arc length of a step over that of a unit load "
+          "factor along the initial tangent)."),
+    Field("min_step", POSITIVE, _ARCLENGTH_DEFAULTS.min_step, "-",
+          "Smallest step: a step that fails below it stops the run."),
+    Field("target_iterations", Integer(1, 10_000), _ARCLENGTH_DEFAULTS.target_iterations, "",
+          "Newton iterations per step that the step control aims at."),
+    Field("max_iterations", Integer(1, 10_000), _ARCLENGTH_DEFAULTS.max_iterations, "",
+          "Newton iterations per step before the step is cut."),
+    Field("max_points", Integer(1, MAX_STEPS), _ARCLENGTH_DEFAULTS.max_points, "",
+          "Most path points before the run stops short of the target."),
+    Field("tolerance", POSITIVE, _ARCLENGTH_DEFAULTS.residual_tolerance, "-",
+          "Convergence: residual norm relative to the loads or the reactions."),
+    Field("eigenvalues", Integer(0, 100), _ARCLENGTH_DEFAULTS.eigenvalues, "",
+          "Tangent eigenvalues nearest zero reported at every point (stability); the count of negative "
+          "ones is always reported."),
+    _CHART,
+), doc="The equilibrium path by arc-length continuation (modified Riks): follows it through limit and "
+       "turning points; `result.npz` holds every converged point, `time` its load factor.", rules=(
+    not_more_than("min_step", "initial_step"), not_more_than("initial_step", "max_step"),
+), hints=tuple(
+    (f.name, 'is a key of a dynamic analysis: add kind = "dynamic"')
+    for f in _DYNAMIC.fields if f.name not in ("max_iterations", "tolerance", "line_search", "chart",
+                                               "target_iterations")
+) + (("load_steps", 'is a key of a static analysis: an arc-length path chooses its own steps '
+                    '(see initial_step and max_step)'),
+     ("line_search", "is a key of a static or dynamic analysis; an arc-length step that fails is cut instead")))
+
+ANALYSIS = Tagged("kind", {"static": _STATIC, "dynamic": _DYNAMIC, "arclength": _ARCLENGTH},
                   doc="What to compute, picked by `kind`.", default="static")
 
 DAMPING = Table((
@@ -1010,6 +1056,7 @@ def reference_markdown() -> str:
     lines += _tagged_md("### `[[constraints]]`", CONSTRAINT, "####")
     lines += _table_md("#### `values` (of a fix)", _FIX_VALUES)
     lines += _tagged_md("#### `motion` (of a pin or clamp)", MOTION, "#####")
+    lines += _table_md("#### `rotate` (of a clamp)", ROTATE)
     lines += _tagged_md("### `[[loads]]`", LOAD, "####")
     lines += _table_md("### `[damping]`", DAMPING)
     lines += _tagged_md("### `[analysis]`", ANALYSIS, "####")

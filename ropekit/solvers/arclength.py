@@ -307,8 +307,12 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
                 q1, lam1, info = path.correct(q + step * t_q, s.target, chart, t_q, t_lam, q, lam, step,
                                               where, fixed_lam=True)
                 landing = True
+            # a corrector that moved the state further than the predictor did has likely left
+            # for another branch (the normal plane may cut the path twice): cut the step
+            predicted = math.sqrt(path.norm2(step * t_q, 0.0))
+            moved = math.sqrt(path.norm2(q1 - q - step * t_q, 0.0))
             dist = math.sqrt(path.norm2(q1 - q, lam1 - lam))
-            if dist > 2.0 * abs(step):
+            if dist > 2.0 * abs(step) or moved > max(predicted, 1e-3 * abs(step)):
                 raise _Failed(f"the corrector left the step at {where} (moved {dist / unit:.3g}, step "
                               f"{abs(step) / unit:.3g})")
         except _Failed as exc:

@@ -17,6 +17,7 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from scipy.linalg import lapack
 
+from ..constraints import reduce
 from ..fem.blocks import BlockMatrix
 from .linear import ReducedSystem
 
@@ -103,3 +104,36 @@ def reduced_stability(k: BlockMatrix, basis, element_dofs: np.ndarray, count: in
     values = np.linalg.eigvalsh(0.5 * (kr + kr.T))
     nearest = values[np.sort(np.argsort(np.abs(values))[: min(count, m)])]
     return Stability(int(np.sum(values < 0)), nearest)
+
+
+def limit_point_hint(problem, load_factors, states, charts, failed: float) -> str:
+    """A sentence for the error of a load-controlled solve that stopped short of load factor
+    `failed`: where the reduced tangent's eigenvalue nearest zero, falling like
+    sqrt(lam_c - lam) as a limit point lam_c nears, extrapolates to zero within the failed step
+    (or is already negative), the limit point's load factor and the remedy; else ''."""
+    model = problem.model
+    if len(states) < 3:
+        return ""
+
+    def nearest(i):
+        red = reduce(model, load_factors[i], near=states[i], chart=charts[i])
+        _, k = problem.residual_and_tangent(states[i], load_factors[i], charts[i])
+        return reduced_stability(k, red.basis, model.mesh.element_dofs, 1)
+
+    first, before, last = nearest(0), nearest(-2), nearest(-1)
+    if not (first.nearest.size and before.nearest.size and last.nearest.size):
+        return ""
+    l0, l1 = load_factors[-2], load_factors[-1]
+    e0, e1 = before.nearest[0] ** 2, last.nearest[0] ** 2
+    if last.negative > first.negative:
+        estimate = l1
+    elif e1 < e0 and l1 > l0:
+        estimate = l1 + e1 * (l1 - l0) / (e0 - e1)  # where the squared eigenvalue reaches zero
+        if estimate > l1 + 2.0 * (failed - l1):
+            return ""
+    else:
+        return ""
+    return (f"; the load path has a limit point near load factor {estimate:.6g} (the tangent's eigenvalue "
+            f"nearest zero fell from {first.nearest[0]:.3g} at load factor {load_factors[0]:g} to "
+            f"{last.nearest[0]:.3g}): load control cannot pass it; follow the path with [analysis] "
+            'kind = "arclength" (ropekit.solve_arclength)')

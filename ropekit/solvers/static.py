@@ -21,6 +21,7 @@ from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import MomentLoads, dead_load_vector
 from ..trajectory import Trajectory
 from .newton import residual_floor, solve_reduced
+from .stability import limit_point_hint
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,8 @@ def solve_static(model, settings: StaticSettings | None = None, *, progress=None
             step *= 0.5
             if step < settings.min_step:
                 raise ConvergenceError(
-                    f"static solve failed at load factor {target:.6g} (last converged {lam:.6g}): {exc}",
+                    f"static solve failed at load factor {target:.6g} (last converged {lam:.6g}): {exc}"
+                    + limit_point_hint(problem, lams, states, charts, target),
                     result=trajectory("failed", str(exc)),
                 ) from exc
             continue
