@@ -78,9 +78,12 @@ def _nearest_banded(sym: np.ndarray, b: int, count: int) -> np.ndarray:
 
     op = spla.LinearOperator((m, m), matvec=inverse, dtype=float)
     dummy = spla.LinearOperator((m, m), matvec=lambda x: x, dtype=float)  # unused with OPinv
-    values = spla.eigsh(dummy, k=count, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
-                        tol=1e-10, v0=np.ones(m))
-    return np.sort(values)
+    # a few more than asked, from a generic start (a symmetric one would miss one of a pair of
+    # equal eigenvalues, as a round rod's two bending planes give)
+    extra = min(count + 2, m - 2)
+    values = spla.eigsh(dummy, k=extra, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
+                        tol=1e-10, v0=np.random.default_rng(0).standard_normal(m))
+    return np.sort(values[np.argsort(np.abs(values))[:count]])
 
 
 def reduced_stability(k: BlockMatrix, basis, element_dofs: np.ndarray, count: int = 3) -> Stability:

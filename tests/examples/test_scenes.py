@@ -119,6 +119,19 @@ def _handle(summary, result):
     assert abs(result["cable/positions"][..., 1]).max() < 1e-9
 
 
+def _ring_twist(summary, result):
+    # Duan, Li & Pai (2013) 5.1: twisted by 180 degrees the ring folds into three loops of radius
+    # R / 3 (R = 0.8 / pi m); the point at theta = pi slides along the diameter to x = R / 3
+    radius = 0.8 / math.pi
+    np.testing.assert_allclose(_tip(summary), [radius / 3, 0, 0], atol=5e-4 * radius)
+    path = summary["path"]
+    assert path["load_factor"][-1] == 1.0 and np.all(np.array(path["negative_eigenvalues"]) == 0)
+    assert path["critical_points"] == []
+    np.testing.assert_allclose(result["time"], path["load_factor"])
+    end = path["probes"][0]
+    assert len(end["positions"]) == len(path["load_factor"]) == len(result["time"])
+
+
 CHECKS = {
     "cantilever_tip_load": _cantilever,
     "blade_gravity": _blade,
@@ -129,6 +142,7 @@ CHECKS = {
     "rotor_spinup": _rotor,
     "pendulum_rope": _pendulum,
     "handle_keyframes": _handle,
+    "ring_twist": _ring_twist,
 }
 
 
@@ -167,6 +181,9 @@ def test_scene_runs(scene, tmp_path):
     if analysis.get("kind", "static") == "static":
         assert summary["load_factor"] == pytest.approx(1.0)
         assert all(step["iterations"] <= 25 for step in summary["steps"])
+    elif analysis["kind"] == "arclength":
+        assert summary["load_factor"] == pytest.approx(analysis.get("target", 1.0))
+        assert all(step["iterations"] <= analysis.get("max_iterations", 20) for step in summary["steps"])
     else:
         duration, fps = analysis["duration"], analysis.get("fps", 30)
         frames = math.floor(duration * fps + 1e-9) + 1
