@@ -168,7 +168,8 @@ def _arclength(p: dict) -> ArcLengthSettings:
     return ArcLengthSettings(target=p["target"], initial_step=p["initial_step"], max_step=p["max_step"],
                              min_step=p["min_step"], target_iterations=p["target_iterations"],
                              max_iterations=p["max_iterations"], max_points=p["max_points"],
-                             residual_tolerance=p["tolerance"], eigenvalues=p["eigenvalues"], chart=p["chart"])
+                             residual_tolerance=p["tolerance"], eigenvalues=p["eigenvalues"], chart=p["chart"],
+                             stops=p["stops"] or ())
 
 
 _ANALYSES = {"static": _static, "dynamic": _dynamic, "arclength": _arclength}

@@ -887,6 +887,8 @@ _ARCLENGTH = Table((
           "Most path points before the run stops short of the target."),
     Field("tolerance", POSITIVE, _ARCLENGTH_DEFAULTS.residual_tolerance, "-",
           "Convergence: residual norm relative to the loads or the reactions."),
+    Field("stops", Numbers(POSITIVE, increasing=True), None, "-",
+          "Load factors below the target where the path also lands exactly (their first crossing)."),
     Field("eigenvalues", Integer(0, 100), _ARCLENGTH_DEFAULTS.eigenvalues, "",
           "Tangent eigenvalues nearest zero reported at every point (stability); the count of negative "
           "ones is always reported."),

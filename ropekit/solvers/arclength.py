@@ -67,6 +67,7 @@ class ArcLengthSettings:
     increment_tolerance: float = 1e-10
     eigenvalues: int = 3  # tangent eigenvalues nearest zero reported per point
     chart: str = "adaptive"
+    stops: tuple = ()  # load factors below the target where the path also lands (first crossing)
 
     def __post_init__(self) -> None:
         for key in ("target", "initial_step", "max_step", "min_step"):
@@ -84,6 +85,11 @@ class ArcLengthSettings:
             raise ModelError(f"eigenvalues must be a non-negative integer, got {self.eigenvalues!r}")
         if self.chart not in CHARTS:
             raise ModelError(f"chart must be one of {CHARTS}, got {self.chart!r}")
+        stops = tuple(float(x) for x in self.stops)
+        if any(not (0.0 < x < self.target) for x in stops) or list(stops) != sorted(set(stops)):
+            raise ModelError(f"stops must be increasing load factors between 0 and the target {self.target!r}, "
+                             f"got {self.stops!r}")
+        object.__setattr__(self, "stops", stops)
 
 
 class _Failed(Exception):
@@ -282,6 +288,7 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
         raise ConvergenceError(f"arc-length path cannot start: {exc}", result=trajectory("failed", str(exc))) from exc
     ds = s.initial_step * unit
     previous = None  # the last step's increment of the chart-independent unknowns and lam
+    goals = list(s.stops) + [s.target]  # where the path lands, in turn
     while True:
         if len(lams) > s.max_points:
             raise ConvergenceError(f"arc-length path stopped after {s.max_points} points at load factor "
@@ -291,20 +298,20 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
             dot = float(np.sum((path.weight**2 * t_q * previous[0])[path.shape_dofs]) + t_lam * previous[1])
             if dot < 0:
                 t_q, t_lam = -t_q, -t_lam
-        step = ds
-        landing = (lam + step * t_lam - s.target) * (lam - s.target) < 0 and abs(t_lam) > 1e-12
+        step, goal = ds, goals[0]
+        landing = (lam + step * t_lam - goal) * (lam - goal) < 0 and abs(t_lam) > 1e-12
         if landing:
-            step = (s.target - lam) / t_lam
+            step = (goal - lam) / t_lam
         where = f"load factor {lam + step * t_lam:.6g} (arc-length step {step / unit:.3g})"
         try:
             q1, lam1, info = path.correct(q + step * t_q, lam + step * t_lam, chart, t_q, t_lam, q, lam, step,
                                           where, fixed_lam=landing)
             if landing:
-                lam1 = s.target
-            elif (lam1 - s.target) * (lam - s.target) < 0 and abs(t_lam) > 1e-12:
-                # the corrector went past the target: land on it from the same point
-                step = (s.target - lam) / t_lam
-                q1, lam1, info = path.correct(q + step * t_q, s.target, chart, t_q, t_lam, q, lam, step,
+                lam1 = goal
+            elif (lam1 - goal) * (lam - goal) < 0 and abs(t_lam) > 1e-12:
+                # the corrector went past the goal: land on it from the same point
+                step = (goal - lam) / t_lam
+                q1, lam1, info = path.correct(q + step * t_q, goal, chart, t_q, t_lam, q, lam, step,
                                               where, fixed_lam=True)
                 landing = True
             # a corrector that moved the state further than the predictor did has likely left
@@ -339,7 +346,7 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
                 except _Failed:
                     q = moved.q  # keep the point as converged in the old chart
                 else:
-                    lam = s.target if landing else lam1
+                    lam = goal if landing else lam1
                 chart = moved.chart
         stable = path.stability(q, lam, chart)
         info.update(load_factor=lam, arc_length=arc, step=abs(step) / unit, negative=stable.negative,
@@ -353,7 +360,10 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
         if progress is not None:
             progress(lam, info)
         if landing:
-            return trajectory("completed", "")
+            if goals.pop(0) == s.target:
+                return trajectory("completed", "")
+            if len(stats) > 1:  # the step after a landing starts again from the step before it
+                ds = max(ds, stats[-2].get("step", 0.0) * unit)
         ratio = math.sqrt(s.target_iterations / max(info["iterations"], 1))
         ds = min(ds * min(max(ratio, 0.5), 2.0), s.max_step * unit)
         try:
