@@ -343,11 +343,12 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
                 try:
                     q, lam1, _ = path.correct(moved.q, lam, moved.chart, t_q, t_lam, moved.q, lam, 0.0,
                                               f"load factor {lam:.6g} (re-anchored)", fixed_lam=landing)
-                except _Failed:
-                    q = moved.q  # keep the point as converged in the old chart
+                except _Failed:  # keep the point and its chart as converged; re-anchor later
+                    info["reanchored"] = 0
+                    reanchors -= len(moved.elements)
                 else:
                     lam = goal if landing else lam1
-                chart = moved.chart
+                    chart = moved.chart
         stable = path.stability(q, lam, chart)
         info.update(load_factor=lam, arc_length=arc, step=abs(step) / unit, negative=stable.negative,
                     eigenvalues=stable.nearest.tolist())
