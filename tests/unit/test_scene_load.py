@@ -357,7 +357,7 @@ BAD = [
     (lambda d: d["loads"].append({"kind": "point_moment", "rod": "rope", "at": 1, "moment": [0, 0, 1],
                                   "follower": "yes"}), "loads[1].follower", r"expected a boolean"),
     (lambda d: d.update(analysis={"kind": "dynamc"}), "analysis.kind",
-     r"unknown kind 'dynamc' \(did you mean 'dynamic'\?\); valid: 'static', 'dynamic'$"),
+     r"unknown kind 'dynamc' \(did you mean 'dynamic'\?\); valid: 'static', 'dynamic', 'arclength'$"),
     (lambda d: d.update(analysis={"load_steps": 0}), "analysis.load_steps", r"must be an integer"),
     (lambda d: d.update(analysis={"chart": "euler"}), "analysis.chart",
      r"unknown chart 'euler' \(did you mean 'euler321'\?\); valid: 'adaptive', 'euler321'$"),

@@ -15,9 +15,9 @@ MATERIAL = rk.Material.from_moduli(E, poisson_ratio=0.3)
 
 
 def test_ring_trifold_state_is_the_closed_form():
-    """The ring twisted by 180 degrees (Section 5.1) by shooting from 0 in the paper's
-    2.5-degree steps: three loops of radius R/3, F = 0, M1 = M3 = 0, M2 = 2 EI / R, the sliding
-    point at R/3 on the diameter.
+    """The ring twisted by 180 degrees (Section 5.1) by shooting from 0 in 10-degree steps (the
+    paper's were 2.5 degrees; the validation script runs those): three loops of radius R/3,
+    F = 0, M1 = M3 = 0, M2 = 2 EI / R, the sliding point at R/3 on the diameter.
 
     SOURCE: the closed form of ring_twist_model.trifold.
     TOLERANCE: 1e-6 relative (moments of M2, forces of M2 / R, positions of R): the integration
@@ -25,7 +25,7 @@ def test_ring_trifold_state_is_the_closed_form():
     the frame stays orthonormal to 1e-8 along the way (the flow of [T]' = K T - T k keeps it).
     """
     model, _ = scene_model()
-    path = rk.solve_shooting(model)
+    path = rk.solve_shooting(model, np.linspace(0.0, 1.0, 19))
     ref = trifold()
     e = path.end(-1)
     print(f"\nshooting at 180 degrees: M {e['moments'][0]}, F {e['forces'][0]}, end {e['positions'][0]}; "
