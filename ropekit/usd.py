@@ -100,6 +100,10 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
                 fh.write(png_bytes(stripe_image()))
             moves.insert(0, (os.path.join(work, texture), os.path.join(folder, texture)))
         if ext == "usdz":
+            # the package's zip headers carry its files' modification times: pin them, so the same
+            # scene gives the same bytes
+            for src, _ in moves:
+                os.utime(src, (315532800, 315532800))  # 1980-01-01, the zip format's epoch
             package = os.path.join(work, f"{stem}.usdz")
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(layer), package):
                 raise BakeError(f"{path}: usd-core could not write the usdz package")
