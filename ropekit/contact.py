@@ -35,11 +35,13 @@ NEIGHBOUR_THICKNESSES = 2.5
 
 class ContactState(NamedTuple):
     """What contact looks like at a state: active pairs, smallest gap [m] (inf when none is
-    near), total contact force [N] and the barrier energy [J]."""
+    near), total contact force [N] (the sum of the magnitudes on the sample points), its
+    resultant on the rods (3,) [N, global] and the barrier energy [J]."""
 
     pairs: int
     min_gap: float
     force: float
+    resultant: np.ndarray
     energy: float
 
 
@@ -66,6 +68,9 @@ class ContactSystem:
     def __init__(self, model) -> None:
         import ipctk
 
+        # one thread: the toolkit's parallel sums would change the last bits from run to run,
+        # and a rod resting on a symmetric support may then settle to either side
+        ipctk.set_num_threads(1)
         self._ipctk = ipctk
         self.model = model
         settings = model.contact or ContactSettings()
@@ -262,5 +267,5 @@ class ContactSystem:
             gap = min(gap, float(np.sqrt(part.collisions.compute_minimum_distance(part.mesh, x))) - part.dmin)
             energy += float(self.barrier(part.collisions, part.mesh, x))
             g += self.barrier.gradient(part.collisions, part.mesh, x)[: len(g)]
-        force = float(np.linalg.norm(g.reshape(-1, 3), axis=1).sum())
-        return ContactState(pairs, gap, force, energy)
+        per_point = -g.reshape(-1, 3)  # the barrier pushes the rods down its gradient
+        return ContactState(pairs, gap, float(np.linalg.norm(per_point, axis=1).sum()), per_point.sum(axis=0), energy)

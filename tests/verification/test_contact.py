@@ -1,0 +1,158 @@
+"""Contact: rods rest on, stop at and never pass through colliders and each other
+(ropekit/contact.py), checked with geometry computed here, not by the contact code."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from segment_distance import polyline_min_distance
+
+import ropekit as rk
+from ropekit.fem.fields import FieldSampler
+from ropekit.model.colliders import Box, ContactSettings, Plane, Sphere
+from ropekit.solvers.dynamic import DynamicSolver
+
+RUBBER = rk.Material.from_moduli(1e7, poisson_ratio=0.4, density=1000.0)
+RADIUS = 0.005
+SECTION = rk.circle(2 * RADIUS)
+IMPACT = dict(integrator="generalized_alpha", rho_inf=0.0)
+"""Contact scenes step with maximal high-frequency dissipation: the barrier is a stiff nonlinear
+spring, and Newmark's trapezoidal rule pumps energy into rods bouncing on it (measured: a dropped
+rope bounced higher and higher); IPC itself steps with implicit Euler for the same reason."""
+
+
+def _centerlines(traj, rod: str, frame: int, per_element: int = 8) -> np.ndarray:
+    length = traj.model.rod(rod).length
+    n = traj.model.rod(rod).elements * per_element + 1
+    return traj.sample(rod, np.linspace(0.0, length, n), frame=frame).positions
+
+
+def test_rope_dropped_flat_rests_at_its_radius():
+    """A rope (1 m, 10 mm, 10 elements) released flat 15 mm above a floor, with mass damping,
+    comes to rest lying on it.
+
+    SOURCE: statics of a rope on a plane: its centerline rests at the height of its radius, and
+    the floor carries its weight.
+    TOLERANCE: the centerline height within 2% of the radius everywhere (the barrier holds the
+    gap below dhat = 1% of the radius), the contact forces' vertical resultant equal to the
+    weight within 1%.
+    """
+    rope = rk.Rod("rope", rk.Line([0, 0, 0.02], [1, 0, 0.02]), SECTION, RUBBER, 10)
+    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0])], damping=rk.Damping(alpha=10.0))
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=1.0, fps=30, **IMPACT))
+    z = _centerlines(traj, "rope", -1)[:, 2]
+    weight = RUBBER.density * SECTION.area * 1.0 * 9.81
+    force = model.contact_system.state(traj.q[-1]).resultant[2]
+    print(f"\nresting height {z.min():.6f} .. {z.max():.6f} m (radius {RADIUS}), contact force {force:.4f} N "
+          f"(weight {weight:.4f} N), {len(traj.steps)} steps")
+    np.testing.assert_allclose(z, RADIUS, rtol=0.02)
+    assert abs(force - weight) <= 0.01 * weight
+
+
+def test_fast_rope_does_not_tunnel_through_a_thin_plate():
+    """A rope falling flat at 10 m/s onto a plate 4 mm thick (less than the rope's 10 mm
+    diameter): in one frame it would cross the plate several times over.
+
+    SOURCE: the plate is solid: every point of the rope's centerline stays at least a radius
+    above its top at every accepted step (centerline sampled at 8 points per element here, not
+    by the contact code).
+    TOLERANCE: 1e-6 m below that height (round-off of the barrier's minimum distance).
+    """
+    rope = rk.Rod("rope", rk.Line([-0.4, 0, 0.05], [0.4, 0, 0.05]), SECTION, RUBBER, 8)
+    plate = Box(center=[0, 0, -0.002], size=[2.0, 2.0, 0.004])
+    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[plate], damping=rk.Damping(alpha=5.0))
+    settings = rk.DynamicSettings(duration=0.1, fps=100, start="velocity", initial_velocity=[0, 0, -10.0], **IMPACT)
+    solver = DynamicSolver(model, settings)
+    sampler = FieldSampler(model)
+    s = np.linspace(0.0, rope.length, 8 * rope.elements + 1)
+    lowest = []
+    solver.run(on_step=lambda state, info: lowest.append(
+        sampler.fields(0, s, state.q, chart=state.chart).positions[:, 2].min()))
+    print(f"\nlowest centerline point over {len(lowest)} steps: {min(lowest):.6f} m (plate top 0, radius {RADIUS})")
+    assert min(lowest) >= RADIUS - 1e-6
+
+
+def test_rope_draped_over_a_sphere_reaches_static_equilibrium():
+    """A rope laid straight across the top of a sphere (radius 0.2 m) and loaded by its weight in
+    10 static load steps drapes over it; its middle node is held horizontally (u, v, slopes and
+    roll fixed, the height free), so only contact holds it up.
+
+    SOURCE: statics: the sphere carries the whole weight (the fix has no vertical component).
+    TOLERANCE: the solve completes; the vertical resultant of the contact forces is the weight
+    within 1% (the sum of their magnitudes is more: the tension wraps the rope onto the sphere;
+    sideways the icosphere's facets are not symmetric about the rope's plane, and the hold takes
+    that small push); the
+    rope's centerline stays at least a radius from the sphere's surface, less its facet depth
+    (the sphere is an icosphere of 1280 triangles, inscribed: 0.3% of its radius).
+    """
+    sphere = Sphere(center=[0, 0, 0], radius=0.2)
+    # start touching (within the barrier's reach): a free rope with no contact has no vertical
+    # support, and Newton's tangent would be singular. The icosphere's surface above its centre:
+    v, f = sphere.surface(1.0)
+    tri = v[f]
+    a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
+    cross = lambda u, w: u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]  # noqa: E731
+    area = cross(b - a, c - a)
+    upper = (tri[:, :, 2].mean(axis=1) > 0) & (np.abs(area) > 1e-12)
+    tri, a, b, c, area = tri[upper], a[upper], b[upper], c[upper], area[upper]
+    wa, wb = cross(b, c) / area, cross(c, a) / area  # barycentric weights of the origin in xy
+    inside = (wa >= 0) & (wb >= 0) & (1 - wa - wb >= 0)
+    height = np.max((wa * tri[:, 0, 2] + wb * tri[:, 1, 2] + (1 - wa - wb) * tri[:, 2, 2])[inside])
+    probe = rk.Model([rk.Rod("rope", rk.Line([-0.5, 0, 1], [0.5, 0, 1]), SECTION, RUBBER, 20)], colliders=[sphere])
+    top = height + RADIUS + 0.5 * probe.contact_system.dhat
+    rope = rk.Rod("rope", rk.Line([-0.5, 0, top], [0.5, 0, top]), SECTION, RUBBER, 20)
+    hold = rk.Fix("rope", 0.5, {"u": 0.0, "v": 0.0, "du": 0.0, "dv": 0.0, "dw": 0.0, "phi": 0.0})
+    model = rk.Model([rope], [hold], gravity=[0, 0, -9.81], colliders=[sphere])
+    result = rk.solve_static(model, rk.StaticSettings(load_steps=10, max_iterations=60))
+    contact = model.contact_system.state(result.q[-1])
+    weight = RUBBER.density * SECTION.area * 1.0 * 9.81
+    r = _centerlines(result, "rope", -1)
+    clearance = np.linalg.norm(r, axis=1).min() - 0.2
+    print(f"\ndraped rope: {len(result.steps) - 1} load steps, tip height {r[-1, 2]:.4f} m, contact resultant "
+          f"{contact.resultant} N (weight {weight:.4f} N), clearance {clearance:.6f} m")
+    assert result.status == "completed"
+    assert abs(contact.resultant[2] - weight) <= 0.01 * weight
+    assert clearance >= RADIUS - 0.003 * 0.2
+    assert r[-1, 2] < top - 0.05  # it draped
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_random_drops_never_interpenetrate(seed):
+    """Three ropes (0.5 m, 10 elements) dropped at random heights and headings (fixed seeds)
+    into a walled box with a sphere on its floor, rope-rope contact on, 0.5 s.
+
+    SOURCE: intersection-free by construction (barrier plus continuous collision checks):
+    between every pair of ropes the exact segment-segment distance of their centerlines
+    (segment_distance.py, 8 segments per element) stays at least two radii, and every rope
+    stays a radius from the sphere and above the floor, at every output frame.
+    TOLERANCE: 2% of the radius below those distances (the contact geometry uses 4 straight
+    segments per element, the check 8: the chord of a bent element differs by its sagitta);
+    and no solver failure.
+    """
+    rng = np.random.default_rng(seed)
+    rods = []
+    for i in range(3):
+        c = np.array([0.0, 0.0, 0.12 + 0.05 * i]) + np.append(rng.uniform(-0.05, 0.05, 2), 0.0)
+        a = rng.uniform(0.0, np.pi)
+        d = 0.25 * np.array([np.cos(a), np.sin(a), 0.0])
+        rods.append(rk.Rod(f"r{i}", rk.Line(c - d, c + d), SECTION, RUBBER, 10))
+    sphere = Sphere(center=[0.05, 0.0, 0.04], radius=0.04)
+    walls = [Box(center=c, size=s) for c, s in (([0.33, 0, 0.1], [0.02, 0.7, 0.2]), ([-0.33, 0, 0.1], [0.02, 0.7, 0.2]),
+                                                 ([0, 0.33, 0.1], [0.7, 0.02, 0.2]), ([0, -0.33, 0.1], [0.7, 0.02, 0.2]))]
+    model = rk.Model(rods, gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0]), sphere, *walls],
+                     contact=ContactSettings(), damping=rk.Damping(alpha=2.0))
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=0.5, fps=20, **IMPACT))
+    worst_pair, worst_sphere, worst_floor = np.inf, np.inf, np.inf
+    for frame in range(len(traj)):
+        lines = [_centerlines(traj, r.name, frame) for r in rods]
+        for i in range(3):
+            for j in range(i + 1, 3):
+                worst_pair = min(worst_pair, polyline_min_distance(lines[i], lines[j]))
+            worst_sphere = min(worst_sphere, float(np.linalg.norm(lines[i] - sphere.center, axis=1).min() - sphere.radius))
+            worst_floor = min(worst_floor, float(lines[i][:, 2].min()))
+    print(f"\nseed {seed}: {len(traj.steps)} steps, {traj.failed_steps} cut back; smallest rope-rope distance "
+          f"{worst_pair:.5f} m (2r = {2 * RADIUS}), sphere clearance {worst_sphere:.5f}, floor {worst_floor:.5f}")
+    assert traj.status == "completed"
+    assert worst_pair >= 2 * RADIUS * 0.98
+    assert worst_sphere >= RADIUS * 0.98 - 0.003 * sphere.radius
+    assert worst_floor >= RADIUS * 0.98
