@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swing_scene import swing_toml
+
 from ropekit.errors import ConvergenceError
 from ropekit.run import run_scene
 from ropekit.scene import scene_from_dict
@@ -54,35 +56,7 @@ probes = [{ rod = "beam", at = "end" }]
 """
 
 
-DYNAMIC = """\
-[scene]
-name = "swing"
-gravity = [0, 0, -9.81]
-
-[materials.rubber]
-youngs_modulus = 20e6
-poisson_ratio = 0.45
-density = 1200
-
-[rods.rope]
-material = "rubber"
-elements = 4
-section = { shape = "circle", diameter = 0.01 }
-centerline = { kind = "line", start = [0, 0, 0], end = [0.5, 0, 0], up = [0, 1, 0] }
-
-[[constraints]]
-kind = "pin"
-rod = "rope"
-at = "start"
-
-[analysis]
-kind = "dynamic"
-duration = 0.1
-fps = 50
-
-[output]
-probes = [{ rod = "rope", at = "end" }]
-"""
+DYNAMIC = swing_toml('probes = [{ rod = "rope", at = "end" }]')
 
 
 def ropekit(*args: str, cwd: Path) -> subprocess.CompletedProcess:

@@ -16,6 +16,8 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
+from swing_scene import swing_toml
+
 import ropekit
 from ropekit.bake.options import BakeOptions
 from ropekit.bake.rods import bake_rods
@@ -26,35 +28,7 @@ from ropekit.result import load_run
 from ropekit.runlog import SOLVER_SCHEMA, read_run_log, write_run_log
 from ropekit.scene import scene_from_dict
 
-SWING = """\
-[scene]
-name = "swing"
-gravity = [0, 0, -9.81]
-
-[materials.rubber]
-youngs_modulus = 20e6
-poisson_ratio = 0.45
-density = 1200
-
-[rods.rope]
-material = "rubber"
-elements = 4
-section = { shape = "circle", diameter = 0.01 }
-centerline = { kind = "line", start = [0, 0, 0], end = [0.5, 0, 0], up = [0, 1, 0] }
-
-[[constraints]]
-kind = "pin"
-rod = "rope"
-at = "start"
-
-[analysis]
-kind = "dynamic"
-duration = 0.1
-fps = 50
-
-[output]
-probes = [{ rod = "rope", at = 0.2 }]
-"""
+SWING = swing_toml('probes = [{ rod = "rope", at = 0.2 }]')
 
 STATIC = """\
 [scene]

@@ -21,6 +21,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from swing_scene import swing_toml
+
 import ropekit as rk
 from ropekit.bake.texture import png_bytes
 from ropekit.cli import main
@@ -35,40 +37,8 @@ ROOT = Path(__file__).resolve().parents[2]
 W, H = 160, 120
 WHITE = np.array([255, 255, 255])
 
-SWING = """\
-[scene]
-name = "swing"
-gravity = [0, 0, -9.81]
-
-[materials.rubber]
-youngs_modulus = 20e6
-poisson_ratio = 0.45
-density = 1200
-
-[rods.rope]
-material = "rubber"
-elements = 4
-section = { shape = "circle", diameter = 0.03 }
-centerline = { kind = "line", start = [0, 0, 0], end = [0.5, 0, 0], up = [0, 1, 0] }
-
-[[constraints]]
-kind = "pin"
-rod = "rope"
-at = "start"
-
-[analysis]
-kind = "dynamic"
-duration = 0.3
-dt = 0.005
-fps = 10
-
-[output]
-preview = true
-
-[output.render]
-width = 160
-height = 120
-"""
+SWING = swing_toml('preview = true\n\n[output.render]\nwidth = 160\nheight = 120', diameter=0.03,
+                   duration=0.3, fps=10, analysis='dt = 0.005')
 
 
 @pytest.fixture(scope="module", autouse=True)
