@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from moving_rope import moving_rope
+
 import ropekit as rk
 from ropekit.bake.texture import png_bytes
 from ropekit.preview import PreviewOptions, render_frames, write_preview
@@ -40,23 +42,6 @@ from ropekit.scene import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 FPS = 60.0
-
-
-def moving_rope(frames: int, nodes: int) -> rk.Trajectory:
-    """A 1 m rope along x whose nodes follow a travelling helical wave (amplitude 5 cm, 8 rad/m,
-    0.37 Hz) with 1.5 % stretch and a twist of up to 3 rad/m at 0.23 Hz."""
-    material = rk.Material.from_moduli(20e6, poisson_ratio=0.45, density=1200.0)
-    rod = rk.Rod("rope", rk.Line([0, 0, 0], [1.0, 0, 0], up=[0, 0, 1]), rk.circle(0.01), material, nodes - 1)
-    s = rod.node_s[None, :]
-    t = (np.arange(frames) / FPS)[:, None]
-    phase = 8.0 * s - 2 * np.pi * 0.37 * t
-    q = np.zeros((frames, nodes, 7))
-    q[..., 0], q[..., 3] = 0.015 * s + 0 * t, 0.015
-    q[..., 1], q[..., 4] = 0.05 * np.sin(phase), 0.4 * np.cos(phase)
-    q[..., 2], q[..., 5] = 0.05 * np.cos(phase), -0.4 * np.sin(phase)
-    q[..., 6] = 3.0 * s * np.sin(2 * np.pi * 0.23 * t)
-    return rk.Trajectory(rk.Model([rod]), t[:, 0], q.reshape(frames, -1), load_factor=np.ones(frames),
-                         qdot=np.zeros((frames, 7 * nodes)))
 
 
 def render(trajectory, options: PreviewOptions, encode: bool = False) -> dict:
