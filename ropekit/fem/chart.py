@@ -47,7 +47,6 @@ TARGET_COSINE = 0.5
 hysteresis, and at most 30 degrees between neighbouring poles."""
 
 
-
 class Chart:
     """Element poles (E, 3), unit, in reference components, with the pole of each element's end
     node (that of its home element), which elements convert their end phi, and the branch of

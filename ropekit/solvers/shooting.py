@@ -32,7 +32,6 @@ start and a clamped, sliding, pinned or free end.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 

@@ -26,7 +26,6 @@ from pxr import Gf, Vt
 
 from moving_rope import moving_rope
 
-import ropekit as rk
 import ropekit.usd
 from ropekit.bake.options import BakeOptions
 from ropekit.bake.rods import bake_rods

@@ -35,8 +35,8 @@ def pile(ropes: int, elements: int, contact: bool, seed: int = 0) -> rk.Model:
         a = rng.uniform(0.0, np.pi)
         d = 0.25 * np.array([np.cos(a), np.sin(a), 0.0])
         rods.append(rk.Rod(f"rope{i}", rk.Line(c - d, c + d), SECTION, RUBBER, elements))
-    walls = [Box(center=c, size=s) for c, s in (([0.36, 0, 0.2], [0.02, 0.74, 0.4]), ([-0.36, 0, 0.2], [0.02, 0.74, 0.4]),
-                                                 ([0, 0.36, 0.2], [0.74, 0.02, 0.4]), ([0, -0.36, 0.2], [0.74, 0.02, 0.4]))]
+    walls = [Box(center=[x, y, 0.2], size=[0.02, 0.74, 0.4] if x else [0.74, 0.02, 0.4])
+             for x, y in ((0.36, 0), (-0.36, 0), (0, 0.36), (0, -0.36))]
     colliders = [Plane(point=[0, 0, 0]), *walls] if contact else []
     return rk.Model(rods, gravity=[0, 0, -9.81], colliders=colliders, contact=ContactSettings() if contact else None,
                     damping=rk.Damping(alpha=2.0))

@@ -27,7 +27,6 @@ import time
 import tomllib
 from pathlib import Path
 
-import numpy as np
 
 from moving_rope import moving_rope
 

@@ -10,7 +10,6 @@ raising): where it fails, every test here is skipped with its reason. Images are
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import subprocess

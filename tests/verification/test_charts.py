@@ -196,7 +196,8 @@ def test_rollup_to_a_full_circle_about_each_section_axis(axis):
     moment["i1 i2 i3".split().index(axis)] = 2.0 * np.pi * stiffness[axis] / ROD_LENGTH
 
     def solve(chart):
-        model = rk.Model([rk.Rod("r", rk.Line([0, 0, 0], [ROD_LENGTH, 0, 0], up=[0, 0, 1]), SQUARE, ROLLUP_MATERIAL, 20)],
+        line = rk.Line([0, 0, 0], [ROD_LENGTH, 0, 0], up=[0, 0, 1])
+        model = rk.Model([rk.Rod("r", line, SQUARE, ROLLUP_MATERIAL, 20)],
                          [rk.Clamp("r", "start")], [rk.PointMoment("r", "end", moment, follower=True)])
         return rk.solve_static(model, rk.StaticSettings(load_steps=8, chart=chart))
 
@@ -395,7 +396,8 @@ def test_twisted_rod_with_ends_brought_together_forms_loops():
     traj = run("adaptive")
     s = np.linspace(0.0, 1.0, 8 * 24 + 1)
     fields = traj.sample("r", s)
-    off_axis = max(np.linalg.norm(traj.sample("r", s, frame=k).positions[:, 1:], axis=1).max() for k in range(len(traj)))
+    off_axis = max(np.linalg.norm(traj.sample("r", s, frame=k).positions[:, 1:], axis=1).max()
+                   for k in range(len(traj)))
     twist = np.trapezoid(fields.strains[:, 1], s) / (2.0 * np.pi)
     print(f"\nplectoneme: {len(traj.steps)} steps, {traj.failed_steps} cut back, {traj.reanchors} re-anchorings; "
           f"largest distance from the axis {off_axis:.3f} m; twist at the end {twist:.2f} of 3 turns")

@@ -137,8 +137,8 @@ def test_random_drops_never_interpenetrate(seed):
         d = 0.25 * np.array([np.cos(a), np.sin(a), 0.0])
         rods.append(rk.Rod(f"r{i}", rk.Line(c - d, c + d), SECTION, RUBBER, 10))
     sphere = Sphere(center=[0.05, 0.0, 0.04], radius=0.04)
-    walls = [Box(center=c, size=s) for c, s in (([0.33, 0, 0.1], [0.02, 0.7, 0.2]), ([-0.33, 0, 0.1], [0.02, 0.7, 0.2]),
-                                                 ([0, 0.33, 0.1], [0.7, 0.02, 0.2]), ([0, -0.33, 0.1], [0.7, 0.02, 0.2]))]
+    walls = [Box(center=[x, y, 0.1], size=[0.02, 0.7, 0.2] if x else [0.7, 0.02, 0.2])
+             for x, y in ((0.33, 0), (-0.33, 0), (0, 0.33), (0, -0.33))]
     model = rk.Model(rods, gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0]), sphere, *walls],
                      contact=ContactSettings(), damping=rk.Damping(alpha=2.0))
     traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=0.5, fps=20, **IMPACT))
@@ -148,7 +148,8 @@ def test_random_drops_never_interpenetrate(seed):
         for i in range(3):
             for j in range(i + 1, 3):
                 worst_pair = min(worst_pair, polyline_min_distance(lines[i], lines[j]))
-            worst_sphere = min(worst_sphere, float(np.linalg.norm(lines[i] - sphere.center, axis=1).min() - sphere.radius))
+            clearance = np.linalg.norm(lines[i] - sphere.center, axis=1).min() - sphere.radius
+            worst_sphere = min(worst_sphere, float(clearance))
             worst_floor = min(worst_floor, float(lines[i][:, 2].min()))
     print(f"\nseed {seed}: {len(traj.steps)} steps, {traj.failed_steps} cut back; smallest rope-rope distance "
           f"{worst_pair:.5f} m (2r = {2 * RADIUS}), sphere clearance {worst_sphere:.5f}, floor {worst_floor:.5f}")

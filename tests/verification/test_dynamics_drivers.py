@@ -4,7 +4,6 @@ keyframe exactly at its time."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from dynamics_models import ROPE_MATERIAL, ROPE_SECTION, STEEL, consistent_state
 from references import cantilever_triangular_load
 from rigid_states import sample_frames, sample_positions, sample_strains
