@@ -15,7 +15,9 @@ each a separate ipctk collision mesh, as a minimum distance is one number per me
 is zero beyond a gap `dhat` and grows without bound as a gap closes, so its energy added to
 the elastic energy keeps contacts apart; the continuous collision check (`step_limit`) caps
 every Newton step at the largest collision-free fraction, so no iterate ever passes through.
-Colliders are static here (their motion is refused when the model is built).
+Friction (dynamics only) is IPC's lagged, smoothed Coulomb friction: normal forces and tangent
+bases frozen at the start of each step, the force mu lambda along the slip above a slip speed
+and a stiff viscous drag below it. Colliders are static here (their motion is refused).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ class _Part:
         self.fixed = fixed  # positions of the non-rod vertices (n, 3)
         self.dmin, self.dhat = dmin, dhat
         self.collisions = ipctk.NormalCollisions()
+        self.mu = np.zeros(len(rest))  # Coulomb coefficient per vertex (a pair takes the larger)
 
     def vertices(self, rods: np.ndarray) -> np.ndarray:
         return np.asfortranarray(np.vstack([rods, self.fixed]) if len(self.fixed) else rods)
@@ -127,13 +130,22 @@ class ContactSystem:
             face_edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
             patch = np.concatenate([np.zeros(count), np.ones(offset - count)]).astype(np.int32)
             fixed = np.concatenate(verts)
-            self.parts.append(_Part(ipctk, np.vstack([self.rest, fixed]),
-                                    np.vstack([self.edges, np.unique(face_edges, axis=0)]), faces, fixed,
-                                    thickness, self.dhat, ipctk.make_vertex_patches_filter(patch)))
+            part = _Part(ipctk, np.vstack([self.rest, fixed]), np.vstack([self.edges, np.unique(face_edges, axis=0)]),
+                         faces, fixed, thickness, self.dhat, ipctk.make_vertex_patches_filter(patch))
+            # a pair's coefficient is the larger of its two vertices': the rods' are zero here, so
+            # each collider's own (or the default) applies
+            mu = [np.full(len(v), settings.friction if c.friction is None else c.friction)
+                  for c, (v, _) in zip(model.colliders, surfaces)]
+            part.mu = np.concatenate([np.zeros(count), *mu])
+            self.parts.append(part)
         rod_pairs = len(model.rods) > 1 and model.contact is not None
         if rod_pairs or any(r.self_contact for r in model.rods):
-            self.parts.append(_Part(ipctk, self.rest, self.edges, np.zeros((0, 3), dtype=np.int32), np.zeros((0, 3)),
-                                    2.0 * thickness, self.dhat, self._rod_filter(model, pts, rod_pairs)))
+            part = _Part(ipctk, self.rest, self.edges, np.zeros((0, 3), dtype=np.int32), np.zeros((0, 3)),
+                         2.0 * thickness, self.dhat, self._rod_filter(model, pts, rod_pairs))
+            part.mu = np.full(count, settings.friction)
+            self.parts.append(part)
+        self._has_friction = any(np.any(part.mu > 0) for part in self.parts)
+        self._friction = ipctk.FrictionPotential(settings.slip_speed)
 
     # ------------------------------------------------------------------ setup
     def _default_stiffness(self, pts) -> float:
@@ -229,6 +241,49 @@ class ContactSystem:
         if h is None:
             return force, sp.csr_matrix((self.J.shape[1], self.J.shape[1]))
         return force, (self.JT @ h @ self.J).tocsr()
+
+    # ------------------------------------------------------------------ friction
+    def lag_friction(self, q: np.ndarray):
+        """The lagged friction of a time step starting at q: each part's contacts at q with their
+        normal forces and tangent bases frozen (IPC's lagged Coulomb friction), or None where no
+        pair has friction."""
+        if not self._has_friction:
+            return None
+        ipctk = self._ipctk
+        v = self.vertices(q)
+        lagged = []
+        for part in self.parts:
+            x = part.vertices(v)
+            self._active(part, x)
+            tangential = ipctk.TangentialCollisions()
+            if len(part.collisions):
+                tangential.build(part.mesh, x, part.collisions, self.barrier, part.mu, part.mu, max)
+            lagged.append(tangential if len(tangential) else None)
+        return lagged if any(t is not None for t in lagged) else None
+
+    def friction_force_and_stiffness(self, lagged, q: np.ndarray, q0: np.ndarray, dt: float, tangent: bool = True):
+        """Smoothed Coulomb friction force (ndof,) at the step's mean velocity (V(q) - V(q0)) / dt
+        and its derivative with respect to q (CSR), for the contacts lagged at q0."""
+        ipctk = self._ipctk
+        velocity = (self.J @ (q - q0)).reshape(-1, 3) / dt
+        n = 3 * len(velocity)
+        g = np.zeros(n)
+        h = None
+        for part, tangential in zip(self.parts, lagged):
+            if tangential is None:
+                continue
+            x = part.vertices(velocity) if not len(part.fixed) else np.asfortranarray(
+                np.vstack([velocity, np.zeros_like(part.fixed)]))
+            g += self._friction.gradient(tangential, part.mesh, x)[:n]
+            if tangent:
+                hp = self._friction.hessian(tangential, part.mesh, x, ipctk.PSDProjectionMethod.CLAMP).tocsr()[:n, :n]
+                h = hp if h is None else h + hp
+        force = self.JT @ g
+        if not tangent:
+            return force, None
+        if h is None:
+            return force, sp.csr_matrix((self.J.shape[1], self.J.shape[1]))
+        return force, (self.JT @ h @ self.J).tocsr() / dt
 
     def step_limit(self, q: np.ndarray, dq: np.ndarray) -> float:
         """A fraction of the step q -> q + dq that keeps every gap open (conservative continuous

@@ -250,17 +250,20 @@ class ContactSettings:
     pair; `thickness` [m]: the contact radius of every rod (default: each rod's own, the
     section's half extent); `dhat` [m]: the barrier's activation gap (default 1% of the
     thickness); `stiffness`: the barrier stiffness (default: from the loads, see contact.py);
-    `segments`: straight sub-segments per element for the contact geometry."""
+    `segments`: straight sub-segments per element for the contact geometry; `slip_speed`
+    [m/s]: below it friction is a stiff viscous drag instead of Coulomb's constant force (the
+    smoothing of IPC's friction: sticking contacts creep at most about this fast)."""
 
     friction: float = 0.0
     thickness: float | None = None
     dhat: float | None = None
     stiffness: float | None = None
     segments: int = 4
+    slip_speed: float = 1e-4
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "friction", _friction(self.friction))
-        for key in ("thickness", "dhat", "stiffness"):
+        object.__setattr__(self, "friction", _friction(self.friction) or 0.0)
+        for key in ("thickness", "dhat", "stiffness", "slip_speed"):
             if getattr(self, key) is not None:
                 _positive(getattr(self, key), f"contact {key}")
         if not isinstance(self.segments, int) or isinstance(self.segments, bool) or not 1 <= self.segments <= 64:

@@ -228,7 +228,8 @@ class _Builder:
         if data["contact"] is not None:
             c = data["contact"]
             with self.at(("contact",)):
-                contact = ContactSettings(c["friction"], c["thickness"], c["dhat"], c["stiffness"], c["segments"])
+                contact = ContactSettings(c["friction"], c["thickness"], c["dhat"], c["stiffness"], c["segments"],
+                                          c["slip_speed"])
         with self.at(()):
             model = Model(tuple(self.rods.values()), tuple(constraints), tuple(loads),
                           np.array(data["scene"]["gravity"]), name, damping, tuple(colliders), contact)

@@ -1022,8 +1022,7 @@ OUTPUT = Table((
 ), doc="Where results go.")
 
 _FRICTION = Field("friction", NON_NEGATIVE, None, "-",
-                  "Coulomb coefficient with the rods (default: `[contact] friction`; friction is not "
-                  "applied yet, see docs/contact.md).")
+                  "Coulomb coefficient with the rods (default: `[contact] friction`; dynamics only).")
 
 COLLIDER = Tagged("kind", {
     "plane": Table((
@@ -1058,11 +1057,13 @@ COLLIDER = Tagged("kind", {
 }, doc="Rigid obstacles, picked by `kind`. Static: they do not move.")
 
 CONTACT = Table((
-    Field("friction", NON_NEGATIVE, 0.0, "-", "Default Coulomb coefficient of every pair (not applied yet)."),
+    Field("friction", NON_NEGATIVE, 0.0, "-", "Default Coulomb coefficient of every pair (dynamics only)."),
     Field("thickness", POSITIVE, None, "m", "Contact radius of every rod (default: each rod's, the largest wins)."),
     Field("dhat", POSITIVE, None, "m", "Gap at which the barrier starts to push (default: 1% of the thickness)."),
     Field("stiffness", POSITIVE, None, "-", "Barrier stiffness (default: from the rods' weight, see docs/contact.md)."),
     Field("segments", Integer(1, 64), 4, "", "Straight sub-segments per element in the contact geometry."),
+    Field("slip_speed", POSITIVE, 1e-4, "m/s",
+          "Friction's smoothing: below this slip speed it is a stiff drag, so sticking contacts creep at most this fast."),
 ), doc="How contact is resolved. With `[contact]` present, different rods also contact each other.")
 
 SCENE = Table((

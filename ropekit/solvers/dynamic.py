@@ -179,6 +179,8 @@ class DynamicSolver:
             v1 = v0 + dt * ((1.0 - gamma) * a0 + gamma * a1)
             return a1, v1
 
+        friction = None if self.problem.contact is None else self.problem.contact.lag_friction(q0)
+
         def balance(x, with_tangent):
             a1, v1 = kinematics(x)
             qf = (1.0 - af) * x + af * q0
@@ -189,6 +191,11 @@ class DynamicSolver:
             else:
                 r, k = self.problem.residual(qf, 1.0, chart), None
             r = r + inertia
+            if friction is not None:
+                fr, kr = self.problem.contact.friction_force_and_stiffness(friction, x, q0, dt, with_tangent)
+                r = r + fr
+                if with_tangent:
+                    k.extra = kr.tocoo() if k.extra is None else (k.extra.tocsr() + kr).tocoo()
             if damping is not None:
                 r = r + damping @ ((1.0 - af) * v1 + af * v0)
                 if with_tangent:

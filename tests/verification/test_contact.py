@@ -157,3 +157,37 @@ def test_random_drops_never_interpenetrate(seed):
     assert worst_pair >= 2 * RADIUS * 0.98
     assert worst_sphere >= RADIUS * 0.98 - 0.003 * sphere.radius
     assert worst_floor >= RADIUS * 0.98
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.6, 0.8])
+def test_rope_on_an_incline_slides_or_sticks_as_coulomb_says(mu):
+    """A rope (0.5 m, 8 elements) laid across a 30-degree incline of friction coefficient mu,
+    released at rest (just inside the barrier's reach, so no impact), 0.5 s.
+
+    SOURCE: Coulomb friction on an incline: with mu < tan 30 = 0.577 the rope slides down with
+    a = g (sin 30 - mu cos 30) (= 2.356 m/s^2 for mu = 0.3); with mu > tan 30 it stays.
+    TOLERANCE: sliding: the fitted acceleration of its centre along the slope within 1%;
+    sticking: it moves less than 0.5 mm (the smoothed friction lets a sticking contact creep at
+    up to the slip speed, 0.1 mm/s, plus the barrier settling by a fraction of dhat).
+    """
+    angle = np.radians(30.0)
+    normal = np.array([-np.sin(angle), 0.0, np.cos(angle)])
+    down = np.array([-np.cos(angle), 0.0, -np.sin(angle)])
+    probe = rk.Model([rk.Rod("rope", rk.Line([0, 0, 1], [0, 0.5, 1]), SECTION, RUBBER, 8)],
+                     colliders=[Plane(point=[0, 0, 0], normal=normal)])
+    c = (RADIUS + 0.9 * probe.contact_system.dhat) * normal
+    rope = rk.Rod("rope", rk.Line(c - [0, 0.25, 0], c + [0, 0.25, 0], up=normal), SECTION, RUBBER, 8)
+    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0], normal=normal, friction=mu)])
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=0.5, fps=50, **IMPACT))
+    s = np.linspace(0.0, rope.length, 33)
+    along = np.array([traj.sample("rope", s, frame=k).positions.mean(axis=0) @ down for k in range(len(traj))])
+    slid = along[-1] - along[0]
+    expected = 9.81 * (np.sin(angle) - mu * np.cos(angle))
+    late = traj.time > 0.1
+    acceleration = 2.0 * np.polyfit(traj.time[late], along[late], 2)[0]
+    print(f"\nmu = {mu}: slid {slid:.5f} m, acceleration {acceleration:.4f} m/s^2 (Coulomb: "
+          f"{max(expected, 0.0):.4f}), {len(traj.steps)} steps")
+    if expected > 0:
+        assert abs(acceleration - expected) <= 0.01 * expected
+    else:
+        assert abs(slid) < 5e-4
