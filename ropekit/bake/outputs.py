@@ -30,10 +30,12 @@ def bake_scene(folder: str | os.PathLike, scene, trajectory, options: BakeOption
                path: str | os.PathLike | None = None) -> Path:
     """The stage of a scene's run: `options` (default the scene's [output.bake]) written to `path`
     (default FOLDER/<name>.<format>). Returns the path written."""
+    from ..model.colliders import collider_meshes
+
     options = scene.output.bake if options is None else options
     path = Path(folder) / f"{scene.output.usd_name}.{options.format}" if path is None else Path(path)
     fps = scene.analysis.settings.fps if scene.analysis.kind == "dynamic" else None
-    bake_usd(trajectory, path, options, fps)
+    bake_usd(trajectory, path, options, fps, collider_meshes(scene.model))
     return path
 
 

@@ -268,3 +268,21 @@ class ContactSettings:
                 _positive(getattr(self, key), f"contact {key}")
         if not isinstance(self.segments, int) or isinstance(self.segments, bool) or not 1 <= self.segments <= 64:
             raise ModelError(f"contact segments must be an integer in [1, 64], got {self.segments!r}")
+
+
+def collider_meshes(model, planes: bool = True) -> dict:
+    """The model's colliders as trimesh.Trimesh surfaces, by name (`kind` and index, or the
+    collider's `name`), for bakes and previews; planes as squares of four times the rods'
+    extent (left out with planes=False: a preview's ground grid stands for them)."""
+    import trimesh
+
+    rest = np.concatenate([rod.centerline.evaluate(np.linspace(0.0, rod.length, 17)).positions for rod in model.rods])
+    extent = float(np.ptp(rest, axis=0).max()) or 1.0
+    out = {}
+    for index, collider in enumerate(model.colliders):
+        if isinstance(collider, Plane) and not planes:
+            continue
+        vertices, faces = collider.surface(extent / 25.0) if isinstance(collider, Plane) else collider.surface(extent)
+        name = collider.name or f"{type(collider).__name__.lower()}{index}"
+        out[name] = trimesh.Trimesh(vertices, faces, process=False)
+    return out

@@ -155,12 +155,15 @@ def preview_scene(folder: str | os.PathLike, scene, trajectory, options: Preview
     """The preview of a scene's run: `options` (default the scene's [output.render]) written to
     `path` (default FOLDER/preview), at the run's fps unless the options give one (a static
     run's load steps at its [output.bake] fps, as in its bake and its run log)."""
+    from ..model.colliders import collider_meshes
+
     options = scene.output.render if options is None else options
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
+    colliders = collider_meshes(scene.model, planes=False)
     if scene.analysis.kind == "dynamic":
-        return write_preview(trajectory, path, options, scene.analysis.settings.fps, keep_images=keep_images)
+        return write_preview(trajectory, path, options, scene.analysis.settings.fps, colliders, keep_images)
     options = options.with_changes(fps=options.fps or scene.output.bake.fps)
-    return write_preview(trajectory, path, options, keep_images=keep_images)
+    return write_preview(trajectory, path, options, colliders=colliders, keep_images=keep_images)
 
 
 def check_folder(folder: Path) -> None:

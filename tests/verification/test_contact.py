@@ -191,3 +191,28 @@ def test_rope_on_an_incline_slides_or_sticks_as_coulomb_says(mu):
         assert abs(acceleration - expected) <= 0.01 * expected
     else:
         assert abs(slid) < 5e-4
+
+
+def test_colliders_are_baked_into_the_stage(tmp_path):
+    """A run with colliders bakes them as static meshes under /World/colliders, read back with
+    pxr: the sphere's icosphere and a square for the floor, in the stage's units."""
+    from pxr import Usd, UsdGeom
+
+    from ropekit.run import run_scene
+    from ropekit.scene import scene_from_dict
+
+    doc = {
+        "materials": {"rubber": {"youngs_modulus": 1e7, "poisson_ratio": 0.4, "density": 1000}},
+        "rods": {"rope": {"material": "rubber", "elements": 4, "section": {"shape": "circle", "diameter": 0.01},
+                          "centerline": {"kind": "line", "start": [0, 0, 0.3], "end": [0.5, 0, 0.3]}}},
+        "colliders": [{"kind": "plane"}, {"kind": "sphere", "center": [0.25, 0, 0.1], "radius": 0.1}],
+        "analysis": {"kind": "dynamic", "duration": 0.05, "fps": 20, **IMPACT},
+        "output": {"usd": True, "mcap": False},
+    }
+    run_scene(scene_from_dict(doc, source=str(tmp_path / "scene.toml")), tmp_path / "out")
+    stage = Usd.Stage.Open(str(next((tmp_path / "out").glob("*.usdc"))))
+    sphere = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/sphere1"))
+    floor = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/plane0"))
+    points = np.array(sphere.GetPointsAttr().Get())
+    np.testing.assert_allclose(np.linalg.norm(points - [0.25, 0, 0.1], axis=1), 0.1, rtol=1e-6)
+    assert len(np.array(floor.GetFaceVertexCountsAttr().Get())) == 2
