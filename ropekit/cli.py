@@ -1,5 +1,5 @@
 """The `ropekit` command line: `ropekit run SCENE.toml`, `ropekit check SCENE.toml`,
-`ropekit bake RESULT_DIR`, `ropekit preview RESULT_DIR` and `ropekit log RESULT_DIR`.
+`ropekit bake RESULT_DIR`, `ropekit preview RESULT_DIR`, `ropekit log RESULT_DIR` and `ropekit demo`.
 
 Exit status: 0 on success, 2 for bad input (a scene or model that cannot be built, or a usage
 error), 1 when the solver fails (after writing the converged steps) or the outputs cannot be
@@ -50,6 +50,17 @@ def _parser() -> argparse.ArgumentParser:
     log = commands.add_parser("log", help="list the channels and metadata of a run log (run.mcap)")
     log.add_argument("path", metavar="RESULT_DIR|FILE.mcap", help="a run folder or an MCAP file")
     log.set_defaults(handler=_log)
+
+    demo = commands.add_parser(
+        "demo", help="run the demo: a swung, twisted rope draped over a sphere and coiled on the ground",
+        description="Simulate the packaged demo scene (ropekit/data/demo.toml) and bake it: a USD stage "
+                    "(curves and a skinned tube), a preview movie and an MCAP run log. About a minute on "
+                    "2 cores.")
+    demo.add_argument("-o", "--output", metavar="DIR", help="output folder (default: out/demo)")
+    demo.add_argument("--quick", action="store_true",
+                      help="half a second at low resolution, in seconds (a smoke test)")
+    demo.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    demo.set_defaults(handler=_demo)
     return parser
 
 
@@ -161,9 +172,6 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .preview.outputs import PREVIEW_DIR
-    from .run import RESULT_FILE, SUMMARY_FILE, run_scene
-    from .runlog import RUN_LOG
     from .scene import load_scene
 
     scene = load_scene(args.scene)
@@ -172,8 +180,39 @@ def _run(args: argparse.Namespace) -> int:
             scene.output, mcap=scene.output.mcap if args.mcap is None else args.mcap,
             preview=scene.output.preview if args.preview is None else args.preview))
     out = args.output if args.output is not None else scene.output.dir
+    return _solve(scene, args.scene, out, args.quiet, args.command_line)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .demo import DEMO_OUTPUT, demo_scene
+    from .preview.gl import probe
+
     say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
-    say(f"running {args.scene}: {_describe(scene)}")
+    reason = probe()  # without off-screen OpenGL the demo still simulates, bakes and logs
+    if reason is not None:
+        print(f"ropekit: warning: no preview: cannot render on this machine: {reason}", file=sys.stderr)
+    scene = demo_scene(quick=args.quick, preview=reason is None)
+    out = Path(args.output if args.output is not None else DEMO_OUTPUT)
+    _solve(scene, "the demo" + (" (quick)" if args.quick else ""), out, args.quiet, args.command_line)
+    stage = out / f"{scene.output.usd_name}.{scene.output.bake.format}"
+    say(f"the demo is in {out}/:")
+    say(f"  {stage}  USD stage (curves, skinned tube, sphere, ground): open it in Houdini, Blender, "
+        "Maya, Omniverse or usdview")
+    if scene.output.preview:
+        say(f"  {out}/preview/preview.mp4  preview movie (and its frames, frame_*.png)")
+    say(f"  {out}/run.mcap  run log: open it in Foxglove (foxglove.dev)")
+    say(f"  {out}/result.npz, {out}/summary.json  the simulation's results")
+    return EXIT_OK
+
+
+def _solve(scene, label: str, out, quiet: bool, command_line: list[str]) -> int:
+    """Run `scene` into `out` with progress on the terminal (`ropekit run` and `ropekit demo`)."""
+    from .preview.outputs import PREVIEW_DIR
+    from .run import RESULT_FILE, SUMMARY_FILE, run_scene
+    from .runlog import RUN_LOG
+
+    say = (lambda text: None) if quiet else (lambda text: print(text, flush=True))
+    say(f"running {label}: {_describe(scene)}")
 
     def progress(load_factor: float, info: dict) -> None:
         residuals = info.get("residuals") or [float("nan")]
@@ -181,11 +220,11 @@ def _run(args: argparse.Namespace) -> int:
             f"residual {residuals[-1]:.2e}")
 
     dynamic = scene.analysis.kind == "dynamic"
-    meter = None if args.quiet or not dynamic else _Meter(sys.stderr)
+    meter = None if quiet or not dynamic else _Meter(sys.stderr)
     start = time.perf_counter()
     try:
         try:
-            run_scene(scene, out, progress=meter if dynamic else progress, command=args.command_line)
+            run_scene(scene, out, progress=meter if dynamic else progress, command=command_line)
         finally:
             if meter is not None:
                 meter.close()

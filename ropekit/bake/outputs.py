@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BakeError
+from ..model.colliders import display_meshes
 from .options import BakeOptions
 from .rods import bake_rods
 from .space import Space
@@ -33,7 +34,7 @@ def bake_scene(folder: str | os.PathLike, scene, trajectory, options: BakeOption
     options = scene.output.bake if options is None else options
     path = Path(folder) / f"{scene.output.usd_name}.{options.format}" if path is None else Path(path)
     fps = scene.analysis.settings.fps if scene.analysis.kind == "dynamic" else None
-    bake_usd(trajectory, path, options, fps)
+    bake_usd(trajectory, path, options, fps, display_meshes(scene.model))
     return path
 
 

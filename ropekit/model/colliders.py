@@ -265,3 +265,32 @@ class ContactSettings:
                 _positive(getattr(self, key), f"contact {key}")
         if not isinstance(self.segments, int) or isinstance(self.segments, bool) or not 1 <= self.segments <= 64:
             raise ModelError(f"contact segments must be an integer in [1, 64], got {self.segments!r}")
+
+
+def display_meshes(model, planes: bool = True) -> dict:
+    """The model's colliders as triangle meshes to draw or bake (name -> trimesh.Trimesh, in
+    the order given; unnamed ones are "<kind>_<index>"). Planes become a square three times
+    the size of the rods' reference shapes and the other colliders, centred under them;
+    `planes=False` leaves them out (a preview draws its own ground grid)."""
+    import trimesh
+
+    if not model.colliders:
+        return {}
+    solids = [c.surface(1.0)[0] for c in model.colliders if not isinstance(c, Plane)]
+    points = np.vstack([r.centerline.evaluate(r.node_s).positions for r in model.rods] + solids)
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    size = float(np.max(upper - lower)) or 1.0
+    meshes = {}
+    for index, collider in enumerate(model.colliders):
+        if isinstance(collider, Plane):
+            if not planes:
+                continue
+            centre = 0.5 * (lower + upper)
+            point = centre - np.dot(centre - collider.point, collider.normal) * collider.normal
+            # Plane.surface is a square of side 100 scene sizes: 3 sizes across
+            vertices, faces = Plane(point=point, normal=collider.normal).surface(0.03 * size)
+        else:
+            vertices, faces = collider.surface(size)
+        name = collider.name or f"{type(collider).__name__.lower()}_{index}"
+        meshes[name] = trimesh.Trimesh(vertices, faces, process=False)
+    return meshes

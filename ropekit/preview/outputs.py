@@ -19,6 +19,7 @@ import numpy as np
 
 from ..bake.texture import png_bytes, stripe_image
 from ..errors import PreviewError
+from ..model.colliders import display_meshes
 from . import framing
 from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, ground_grid, rod_geometry
 from .options import PreviewOptions
@@ -157,10 +158,11 @@ def preview_scene(folder: str | os.PathLike, scene, trajectory, options: Preview
     run's load steps at its [output.bake] fps, as in its bake and its run log)."""
     options = scene.output.render if options is None else options
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
+    colliders = display_meshes(scene.model, planes=False)  # the ground grid stands in for planes
     if scene.analysis.kind == "dynamic":
-        return write_preview(trajectory, path, options, scene.analysis.settings.fps, keep_images=keep_images)
+        return write_preview(trajectory, path, options, scene.analysis.settings.fps, colliders, keep_images)
     options = options.with_changes(fps=options.fps or scene.output.bake.fps)
-    return write_preview(trajectory, path, options, keep_images=keep_images)
+    return write_preview(trajectory, path, options, colliders=colliders, keep_images=keep_images)
 
 
 def check_folder(folder: Path) -> None:
