@@ -20,9 +20,10 @@ from ropekit.scene import scene_from_dict
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
 
-SHORTENED = {"rotor_spinup": 0.5}
+SHORTENED = {"rotor_spinup": 0.5, "demo": 0.5}
 """Duration [s] of the copy that the test runs, for scenes whose full run takes too long here
-(the 4 s spin-up takes about 30 s of compute)."""
+(the 4 s spin-up takes about 30 s of compute, the demo about a minute with its bake and preview;
+the copy renders no preview: tests/examples/test_demo.py covers it)."""
 
 
 def _tip(summary: dict, at="end") -> np.ndarray:
@@ -132,6 +133,16 @@ def _ring_twist(summary, result):
     assert len(end["positions"]) == len(path["load_factor"]) == len(result["time"])
 
 
+def _demo(summary, result):
+    # the first half second: the handle follows its keys and sets the hanging rope swinging
+    handle = next(p for p in summary["probes"] if p["at"] == "start")
+    assert -0.72 < handle["position"][0] < -0.6 and handle["position"][2] == pytest.approx(1.15)  # keys 0.4, 0.8 s
+    positions = result["rope/positions"]
+    assert positions[..., 2].min() > 0  # nothing reaches the ground yet
+    assert np.ptp(positions[:, -1, 0]) > 0.05  # the free end swings
+    assert max(summary["contact"]["pairs"]) == 0  # no contact yet
+
+
 CHECKS = {
     "cantilever_tip_load": _cantilever,
     "blade_gravity": _blade,
@@ -143,6 +154,7 @@ CHECKS = {
     "pendulum_rope": _pendulum,
     "handle_keyframes": _handle,
     "ring_twist": _ring_twist,
+    "demo": _demo,
 }
 
 
@@ -164,6 +176,7 @@ def test_scene_runs(scene, tmp_path):
         proc = _cli("check", str(scene), cwd=tmp_path)  # the full scene through the command line
         assert proc.returncode == 0, proc.stderr
         doc["analysis"]["duration"] = SHORTENED[scene.stem]
+        doc.setdefault("output", {})["preview"] = False
         run_scene(scene_from_dict(doc, source=str(scene)), out)
     else:
         proc = _cli("run", str(scene), "-o", str(out), "--quiet", cwd=tmp_path)
@@ -176,6 +189,8 @@ def test_scene_runs(scene, tmp_path):
     with np.load(out / "result.npz") as npz:
         result = dict(npz)
     for key, value in result.items():
+        if key == "contact/min_gap":
+            value = value[value != np.inf]  # inf: no pair near contact in that frame
         assert np.all(np.isfinite(value)), key
     analysis = doc.get("analysis", {})
     if analysis.get("kind", "static") == "static":
