@@ -188,11 +188,13 @@ def _demo(args: argparse.Namespace) -> int:
     from .preview.gl import probe
 
     say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
+    out = Path(args.output if args.output is not None else DEMO_OUTPUT)
+    if out.exists() and not out.is_dir():
+        raise ModelError(f"{out}: exists and is not a folder; give -o a folder")
     reason = probe()  # without off-screen OpenGL the demo still simulates, bakes and logs
     if reason is not None:
         print(f"ropekit: warning: no preview: cannot render on this machine: {reason}", file=sys.stderr)
     scene = demo_scene(quick=args.quick, preview=reason is None)
-    out = Path(args.output if args.output is not None else DEMO_OUTPUT)
     _solve(scene, "the demo" + (" (quick)" if args.quick else ""), out, args.quiet, args.command_line)
     stage = out / f"{scene.output.usd_name}.{scene.output.bake.format}"
     say(f"the demo is in {out}/:")

@@ -101,7 +101,12 @@ def test_demo_preview_shows_the_rope(demo):
         assert np.count_nonzero((r > g + 30) & (g > b + 10)) > 5, path.name  # the rope's orange-brown
 
 
-def test_demo_usage_errors_exit_2(capsys):
+def test_demo_bad_input_exits_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["demo", "--fast"])
     assert exc.value.code == 2
+    capsys.readouterr()
+    (tmp_path / "file").write_text("")
+    assert main(["demo", "--quick", "-o", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"ropekit: error: {tmp_path / 'file'}: exists and is not a folder; give -o a folder\n"
