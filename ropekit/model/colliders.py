@@ -270,19 +270,30 @@ class ContactSettings:
             raise ModelError(f"contact segments must be an integer in [1, 64], got {self.segments!r}")
 
 
-def collider_meshes(model, planes: bool = True) -> dict:
-    """The model's colliders as trimesh.Trimesh surfaces, by name (`kind` and index, or the
-    collider's `name`), for bakes and previews; planes as squares of four times the rods'
-    extent (left out with planes=False: a preview's ground grid stands for them)."""
+def display_meshes(model, planes: bool = True) -> dict:
+    """The model's colliders as triangle meshes to draw or bake (name -> trimesh.Trimesh, in
+    the order given; unnamed ones are "<kind>_<index>"). Planes become a square three times
+    the size of the rods' reference shapes and the other colliders, centred under them;
+    `planes=False` leaves them out (a preview draws its own ground grid)."""
     import trimesh
 
-    rest = np.concatenate([rod.centerline.evaluate(np.linspace(0.0, rod.length, 17)).positions for rod in model.rods])
-    extent = float(np.ptp(rest, axis=0).max()) or 1.0
-    out = {}
+    if not model.colliders:
+        return {}
+    solids = [c.surface(1.0)[0] for c in model.colliders if not isinstance(c, Plane)]
+    points = np.vstack([r.centerline.evaluate(r.node_s).positions for r in model.rods] + solids)
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    size = float(np.max(upper - lower)) or 1.0
+    meshes = {}
     for index, collider in enumerate(model.colliders):
-        if isinstance(collider, Plane) and not planes:
-            continue
-        vertices, faces = collider.surface(extent / 25.0) if isinstance(collider, Plane) else collider.surface(extent)
-        name = collider.name or f"{type(collider).__name__.lower()}{index}"
-        out[name] = trimesh.Trimesh(vertices, faces, process=False)
-    return out
+        if isinstance(collider, Plane):
+            if not planes:
+                continue
+            centre = 0.5 * (lower + upper)
+            point = centre - np.dot(centre - collider.point, collider.normal) * collider.normal
+            # Plane.surface is a square of side 100 scene sizes: 3 sizes across
+            vertices, faces = Plane(point=point, normal=collider.normal).surface(0.03 * size)
+        else:
+            vertices, faces = collider.surface(size)
+        name = collider.name or f"{type(collider).__name__.lower()}_{index}"
+        meshes[name] = trimesh.Trimesh(vertices, faces, process=False)
+    return meshes

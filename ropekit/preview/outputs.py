@@ -19,6 +19,7 @@ import numpy as np
 
 from ..bake.texture import png_bytes, stripe_image
 from ..errors import PreviewError
+from ..model.colliders import display_meshes
 from . import framing
 from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, ground_grid, rod_geometry
 from .options import PreviewOptions
@@ -155,11 +156,9 @@ def preview_scene(folder: str | os.PathLike, scene, trajectory, options: Preview
     """The preview of a scene's run: `options` (default the scene's [output.render]) written to
     `path` (default FOLDER/preview), at the run's fps unless the options give one (a static
     run's load steps at its [output.bake] fps, as in its bake and its run log)."""
-    from ..model.colliders import collider_meshes
-
     options = scene.output.render if options is None else options
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
-    colliders = collider_meshes(scene.model, planes=False)
+    colliders = display_meshes(scene.model, planes=False)  # the ground grid stands in for planes
     if scene.analysis.kind == "dynamic":
         return write_preview(trajectory, path, options, scene.analysis.settings.fps, colliders, keep_images)
     options = options.with_changes(fps=options.fps or scene.output.bake.fps)

@@ -211,8 +211,8 @@ def test_colliders_are_baked_into_the_stage(tmp_path):
     }
     run_scene(scene_from_dict(doc, source=str(tmp_path / "scene.toml")), tmp_path / "out")
     stage = Usd.Stage.Open(str(next((tmp_path / "out").glob("*.usdc"))))
-    sphere = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/sphere1"))
-    floor = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/plane0"))
+    sphere = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/sphere_1"))
+    floor = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/plane_0"))
     points = np.array(sphere.GetPointsAttr().Get())
     np.testing.assert_allclose(np.linalg.norm(points - [0.25, 0, 0.1], axis=1), 0.1, rtol=1e-6)
     assert len(np.array(floor.GetFaceVertexCountsAttr().Get())) == 2
