@@ -259,7 +259,7 @@ class ContactSettings:
     dhat: float | None = None
     stiffness: float | None = None
     segments: int = 4
-    slip_speed: float = 1e-4
+    slip_speed: float = 1e-3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "friction", _friction(self.friction) or 0.0)

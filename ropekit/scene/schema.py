@@ -1062,8 +1062,9 @@ CONTACT = Table((
     Field("dhat", POSITIVE, None, "m", "Gap at which the barrier starts to push (default: 1% of the thickness)."),
     Field("stiffness", POSITIVE, None, "-", "Barrier stiffness (default: from the rods' weight, see docs/contact.md)."),
     Field("segments", Integer(1, 64), 4, "", "Straight sub-segments per element in the contact geometry."),
-    Field("slip_speed", POSITIVE, 1e-4, "m/s",
-          "Friction's smoothing: below this slip speed it is a stiff drag, so sticking contacts creep at most this fast."),
+    Field("slip_speed", POSITIVE, 1e-3, "m/s",
+          "Friction's smoothing: below this slip speed it is a stiff drag, so sticking contacts creep at most this "
+          "fast; smaller is stiffer and slower to solve."),
 ), doc="How contact is resolved. With `[contact]` present, different rods also contact each other.")
 
 SCENE = Table((

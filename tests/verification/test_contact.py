@@ -168,7 +168,7 @@ def test_rope_on_an_incline_slides_or_sticks_as_coulomb_says(mu):
     a = g (sin 30 - mu cos 30) (= 2.356 m/s^2 for mu = 0.3); with mu > tan 30 it stays.
     TOLERANCE: sliding: the fitted acceleration of its centre along the slope within 1%;
     sticking: it moves less than 0.5 mm (the smoothed friction lets a sticking contact creep at
-    up to the slip speed, 0.1 mm/s, plus the barrier settling by a fraction of dhat).
+    up to the slip speed, set to 0.1 mm/s here, plus the barrier settling by a fraction of dhat).
     """
     angle = np.radians(30.0)
     normal = np.array([-np.sin(angle), 0.0, np.cos(angle)])
@@ -177,7 +177,8 @@ def test_rope_on_an_incline_slides_or_sticks_as_coulomb_says(mu):
                      colliders=[Plane(point=[0, 0, 0], normal=normal)])
     c = (RADIUS + 0.9 * probe.contact_system.dhat) * normal
     rope = rk.Rod("rope", rk.Line(c - [0, 0.25, 0], c + [0, 0.25, 0], up=normal), SECTION, RUBBER, 8)
-    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0], normal=normal, friction=mu)])
+    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0], normal=normal, friction=mu)],
+                     contact=ContactSettings(slip_speed=1e-4))
     traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=0.5, fps=50, **IMPACT))
     s = np.linspace(0.0, rope.length, 33)
     along = np.array([traj.sample("rope", s, frame=k).positions.mean(axis=0) @ down for k in range(len(traj))])
