@@ -235,12 +235,16 @@ class ContactSystem:
                 hp = self.barrier.hessian(part.collisions, part.mesh, x, self._ipctk.PSDProjectionMethod.CLAMP)
                 hp = hp.tocsr()[:n, :n]
                 h = hp if h is None else h + hp
+        return self._to_unknowns(g, h, tangent)
+
+    def _to_unknowns(self, g: np.ndarray, h, tangent: bool, scale: float = 1.0):
+        """A gradient (3 n_v,) and Hessian over the sample points as J^T g and scale J^T h J."""
         force = self.JT @ g
         if not tangent:
             return force, None
         if h is None:
             return force, sp.csr_matrix((self.J.shape[1], self.J.shape[1]))
-        return force, (self.JT @ h @ self.J).tocsr()
+        return force, scale * (self.JT @ h @ self.J).tocsr()
 
     # ------------------------------------------------------------------ friction
     def lag_friction(self, q: np.ndarray):
@@ -278,12 +282,7 @@ class ContactSystem:
             if tangent:
                 hp = self._friction.hessian(tangential, part.mesh, x, ipctk.PSDProjectionMethod.CLAMP).tocsr()[:n, :n]
                 h = hp if h is None else h + hp
-        force = self.JT @ g
-        if not tangent:
-            return force, None
-        if h is None:
-            return force, sp.csr_matrix((self.J.shape[1], self.J.shape[1]))
-        return force, (self.JT @ h @ self.J).tocsr() / dt
+        return self._to_unknowns(g, h, tangent, 1.0 / dt)
 
     def step_limit(self, q: np.ndarray, dq: np.ndarray) -> float:
         """A fraction of the step q -> q + dq that keeps every gap open (conservative continuous

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from typing import NamedTuple
 
 import numpy as np
 
+from ..atomic import write_bytes_atomic
 from ..errors import BakeError
 from ..model.section import Section
 
@@ -196,22 +196,6 @@ def export_meshes(path: str | os.PathLike, meshes: dict) -> None:
     write_bytes_atomic(path, data)
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """`data` to a temporary file in the target folder, then renamed to `path`."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.splitext(path)[1])
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _trimesh():
