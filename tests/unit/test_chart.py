@@ -10,25 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import ropekit as rk
+from element_models import CENTERLINES, central_jacobian, model_on
+
 from ropekit.fem.assembly import Assembler
 from ropekit.fem.chart import Anchoring, Chart
 from ropekit.fem.fields import FieldSampler
-
-MATERIAL = rk.Material.from_moduli(1e7, poisson_ratio=0.3, density=0.0)
-SECTION = rk.rectangle(0.02, 0.01)
-
-CENTERLINES = {
-    "line": rk.Line([0.2, -0.1, 0.3], [1.2, 0.5, 0.1], up=[0.0, 0.0, 1.0]),
-    "arc": rk.Arc([0, 0, 0], [1, 0, 0], [0, 0, 1], 1.0, np.pi / 2),
-    "helix": rk.Helix([0, 0, 0], [0, 0, 1], 0.5, 0.4, 1.0),
-    "ring": rk.Circle([0, 0, 0], 1.0, [0, 0, 1], [1, 0, 0]),
-}
-
-
-def _model(name, elements=5):
-    return rk.Model([rk.Rod("r", CENTERLINES[name], SECTION, MATERIAL, elements)])
-
 
 def _scrambled_chart(model, q, seed):
     """A chart with a different pole in every element, each far from the element's tangents."""
@@ -45,15 +31,6 @@ def _scrambled_chart(model, q, seed):
     return Chart(model.mesh, np.array(poles))
 
 
-def _central_jacobian(fun, q, h):
-    cols = []
-    for j in range(len(q)):
-        e = np.zeros(len(q))
-        e[j] = h
-        cols.append((fun(q + e) - fun(q - e)) / (2.0 * h))
-    return np.stack(cols, axis=1)
-
-
 @pytest.mark.parametrize("name", list(CENTERLINES))
 def test_tangent_is_exact_through_the_chart_conversions(name):
     """With a different pole in every element (so every element converts its end phi), the
@@ -63,16 +40,16 @@ def test_tangent_is_exact_through_the_chart_conversions(name):
     TOLERANCE: 1e-6 of max |K| (truncation 1e-12, round-off 1e-10; a missing chain-rule term
     of the conversion is an O(1) relative error), as for the single-chart tangent test.
     """
-    model = _model(name)
+    model = model_on(name)
     q = 0.15 * np.random.default_rng(3).standard_normal(model.mesh.dof_count)
     chart = _scrambled_chart(model, q, seed=4)
     assert chart.converts.sum() >= model.mesh.element_count - 1
     assembler = Assembler(model.mesh)
     f, k = assembler.force_and_tangent(q, chart)
     k = k.toarray()
-    k_fd = _central_jacobian(lambda x: assembler.force(x, chart), q, 1e-6)
+    k_fd = central_jacobian(lambda x: assembler.force(x, chart), q, 1e-6)
     err = np.abs(k - k_fd).max() / np.abs(k).max()
-    f_fd = _central_jacobian(lambda x: np.array([assembler.energy(x, chart)]), q, 1e-6)[0]
+    f_fd = central_jacobian(lambda x: np.array([assembler.energy(x, chart)]), q, 1e-6)[0]
     err_f = np.abs(f - f_fd).max() / np.abs(f).max()
     print(f"\n{name}: |K - K_fd| / |K| = {err:.1e}, |f - f_fd| / |f| = {err_f:.1e}")
     assert err < 1e-6
@@ -97,7 +74,7 @@ def test_reexpressed_state_has_the_same_node_frames_and_motion(name):
     TOLERANCE: frames 1e-12 (round-off; the conversion is an angle in closed form); the
     differences must fall with h at an observed order above 1.8 between h = 4e-3 and 1e-3.
     """
-    model = _model(name, elements=6)
+    model = model_on(name, elements=6)
     rng = np.random.default_rng(5)
     n = model.mesh.dof_count
     q, v, a = 0.15 * rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(n)

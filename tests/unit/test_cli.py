@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swing_scene import swing_toml
+from scene_texts import cantilever_toml, swing_toml
 
 from ropekit.errors import ConvergenceError
 from ropekit.run import run_scene
@@ -22,38 +22,7 @@ from ropekit.scene import scene_from_dict
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = ROOT / "assets" / "scenes"
 
-GOOD = """\
-[scene]
-name = "tiny"
-
-[materials.steel]
-youngs_modulus = 200e9
-poisson_ratio = 0.3
-density = 7850
-
-[rods.beam]
-material = "steel"
-elements = 4
-section = { shape = "circle", diameter = 0.01 }
-centerline = { kind = "line", start = [0, 0, 0], end = [1, 0, 0] }
-
-[[constraints]]
-kind = "clamp"
-rod = "beam"
-at = "start"
-
-[[loads]]
-kind = "point_force"
-rod = "beam"
-at = "end"
-force = [0, 0, -10]
-
-[analysis]
-load_steps = 2
-
-[output]
-probes = [{ rod = "beam", at = "end" }]
-"""
+GOOD = cantilever_toml("tiny", 'probes = [{ rod = "beam", at = "end" }]')
 
 
 DYNAMIC = swing_toml('probes = [{ rod = "rope", at = "end" }]')
@@ -139,7 +108,8 @@ def test_run_writes_the_outputs(tmp_path, good_scene):
         assert result["time"][-1] == pytest.approx(1.0)
         assert result["beam/positions"].shape == (3, 5, 3)
         np.testing.assert_allclose(result["beam/positions"][-1, -1], probe["position"])
-    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "run.mcap", "scene.json", "summary.json"]  # no temporary files
+    # no temporary files
+    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "run.mcap", "scene.json", "summary.json"]
 
 
 def test_run_quiet_and_output_option(tmp_path, good_scene):

@@ -10,40 +10,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from element_models import CENTERLINES, central_jacobian, model_on, random_state
+
 import ropekit as rk
 from ropekit.fem.assembly import Assembler
 from ropekit.fem.element import point_strains, roll_angle, section_frames
 from ropekit.fem.loads import MomentLoads
 from ropekit.fem.mesh import point_z
-
-MATERIAL = rk.Material.from_moduli(1e7, poisson_ratio=0.3, density=0.0)
-SECTION = rk.rectangle(0.02, 0.01)
-
-CENTERLINES = {
-    "line": rk.Line([0.2, -0.1, 0.3], [1.2, 0.5, 0.1], up=[0.0, 0.0, 1.0]),
-    "arc": rk.Arc([0, 0, 0], [1, 0, 0], [0, 0, 1], 1.0, np.pi / 2),
-    "helix": rk.Helix([0, 0, 0], [0, 0, 1], 0.5, 0.4, 1.0),
-    "ring": rk.Circle([0, 0, 0], 1.0, [0, 0, 1], [1, 0, 0]),
-}
-
-
-def _model(name, loads=(), elements=5):
-    return rk.Model([rk.Rod("r", CENTERLINES[name], SECTION, MATERIAL, elements)], [], list(loads))
-
-
-def _random_state(model, seed, amplitude=0.15):
-    return amplitude * np.random.default_rng(seed).standard_normal(model.mesh.dof_count)
-
-
-def _central_jacobian(fun, q, h):
-    n = len(q)
-    cols = []
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = h
-        cols.append((fun(q + e) - fun(q - e)) / (2.0 * h))
-    return np.stack(cols, axis=1)
-
 
 @pytest.mark.parametrize("name", list(CENTERLINES))
 @pytest.mark.parametrize("seed", [0, 1])
@@ -55,12 +28,12 @@ def test_tangent_equals_central_differences_of_the_force(name, seed):
     O(eps |f| / h) = 1e-10 relative, so 1e-6 is far above both yet far below the O(1)
     relative error that a missing or wrong term of the tangent produces.
     """
-    model = _model(name)
+    model = model_on(name)
     assembler = Assembler(model.mesh)
-    q = _random_state(model, seed)
+    q = random_state(model, seed)
     f, k = assembler.force_and_tangent(q)
     k = k.toarray()
-    k_fd = _central_jacobian(assembler.force, q, 1e-6)
+    k_fd = central_jacobian(assembler.force, q, 1e-6)
     err = np.abs(k - k_fd).max() / np.abs(k).max()
     print(f"\n{name} seed {seed}: max |K - K_fd| / max |K| = {err:.1e}")
     assert err < 1e-6
@@ -76,10 +49,10 @@ def test_force_is_the_gradient_of_the_energy(name):
     SOURCE: central finite difference of the energy, step 1e-6.
     TOLERANCE: 1e-7 relative to |f| |dq| (truncation 1e-12, round-off eps Pi / h ~ 1e-10).
     """
-    model = _model(name)
+    model = model_on(name)
     assembler = Assembler(model.mesh)
     rng = np.random.default_rng(7)
-    q = _random_state(model, 3)
+    q = random_state(model, 3)
     dq = rng.standard_normal(len(q))
     h = 1e-6
     fd = (assembler.energy(q + h * dq) - assembler.energy(q - h * dq)) / (2.0 * h)
@@ -99,12 +72,12 @@ def test_moment_load_jacobian_equals_central_differences(name, follower):
     length = CENTERLINES[name].length
     loads = [rk.PointMoment("r", 0.57 * length, [0.3, -0.5, 0.7], follower=follower),
              rk.PointMoment("r", 0.4 * length, [-0.2, 0.6, 0.1], follower=follower)]
-    model = _model(name, loads)
+    model = model_on(name, loads)
     moments = MomentLoads(model)
-    q = _random_state(model, 11)
+    q = random_state(model, 11)
     f, jac = moments.evaluate(q)
     jac = jac.toarray()
-    jac_fd = _central_jacobian(lambda x: moments.evaluate(x, with_jacobian=False)[0], q, 1e-6)
+    jac_fd = central_jacobian(lambda x: moments.evaluate(x, with_jacobian=False)[0], q, 1e-6)
     err = np.abs(jac - jac_fd).max() / np.abs(jac).max()
     print(f"\n{name} follower={follower}: max |J - J_fd| / max |J| = {err:.1e}")
     assert err < 1e-6
@@ -139,9 +112,9 @@ def test_moment_load_is_the_virtual_work_of_the_moment(name, follower):
     centerline = CENTERLINES[name]
     at = 0.6 * centerline.length
     moment = np.array([0.3, -0.5, 0.7])
-    model = _model(name, [rk.PointMoment("r", at, moment, follower=follower)])
+    model = model_on(name, [rk.PointMoment("r", at, moment, follower=follower)])
     rng = np.random.default_rng(5)
-    q = _random_state(model, 2, amplitude=0.2)
+    q = random_state(model, 2, amplitude=0.2)
     f, _ = MomentLoads(model).evaluate(q)
     for _ in range(3):
         dq = rng.standard_normal(len(q))

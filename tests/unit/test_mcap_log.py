@@ -16,7 +16,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from swing_scene import swing_toml
+from scene_texts import cantilever_toml, swing_toml
 
 import ropekit
 from ropekit.bake.options import BakeOptions
@@ -30,35 +30,7 @@ from ropekit.scene import scene_from_dict
 
 SWING = swing_toml('probes = [{ rod = "rope", at = 0.2 }]')
 
-STATIC = """\
-[scene]
-name = "cantilever"
-
-[materials.steel]
-youngs_modulus = 200e9
-poisson_ratio = 0.3
-density = 7850
-
-[rods.beam]
-material = "steel"
-elements = 4
-section = { shape = "circle", diameter = 0.01 }
-centerline = { kind = "line", start = [0, 0, 0], end = [1, 0, 0] }
-
-[[constraints]]
-kind = "clamp"
-rod = "beam"
-at = "start"
-
-[[loads]]
-kind = "point_force"
-rod = "beam"
-at = "end"
-force = [0, 0, -10]
-
-[analysis]
-load_steps = 2
-"""
+STATIC = cantilever_toml("cantilever")
 
 
 def run(folder: Path, text: str, *args: str) -> Path:

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from swing_scene import swing_toml
+from scene_texts import swing_toml
 
 import ropekit as rk
 from ropekit.bake.texture import png_bytes

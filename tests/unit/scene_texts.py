@@ -1,4 +1,4 @@
-"""The small swinging-rope scene that the CLI, run-log and preview tests run, as TOML text."""
+"""The small scenes that the CLI, run-log and preview tests run, as TOML text."""
 
 from __future__ import annotations
 
@@ -37,3 +37,38 @@ duration = {duration}
 [output]
 {output}
 """
+
+
+def cantilever_toml(name: str, output: str = "") -> str:
+    """A steel cantilever (1 m, 4 elements) with a 10 N tip load, solved in two load steps;
+    `output` is the `[output]` table's body (none when empty)."""
+    tail = f"\n[output]\n{output}\n" if output else ""
+    return f"""\
+[scene]
+name = "{name}"
+
+[materials.steel]
+youngs_modulus = 200e9
+poisson_ratio = 0.3
+density = 7850
+
+[rods.beam]
+material = "steel"
+elements = 4
+section = {{ shape = "circle", diameter = 0.01 }}
+centerline = {{ kind = "line", start = [0, 0, 0], end = [1, 0, 0] }}
+
+[[constraints]]
+kind = "clamp"
+rod = "beam"
+at = "start"
+
+[[loads]]
+kind = "point_force"
+rod = "beam"
+at = "end"
+force = [0, 0, -10]
+
+[analysis]
+load_steps = 2
+{tail}"""
