@@ -1,5 +1,6 @@
 """The `ropekit` command line: `ropekit run SCENE.toml`, `ropekit check SCENE.toml`,
-`ropekit bake RESULT_DIR`, `ropekit preview RESULT_DIR`, `ropekit log RESULT_DIR` and `ropekit demo`.
+`ropekit batch BATCH.toml`, `ropekit bake RESULT_DIR`, `ropekit preview RESULT_DIR`,
+`ropekit log RESULT_DIR` and `ropekit demo`.
 
 Exit status: 0 on success, 2 for bad input (a scene or model that cannot be built, or a usage
 error), 1 when the solver fails (after writing the converged steps) or the outputs cannot be
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -36,12 +37,16 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("-o", "--output", metavar="DIR", help="output folder (default: the scene's output.dir)")
     run.add_argument("-q", "--quiet", action="store_true",
                      help="print nothing but errors (no progress of dynamic runs on stderr)")
+    run.add_argument("--json", action="store_true",
+                     help="progress as JSON lines on stdout (one object per frame or load step, then an "
+                          "\"end\" object), for scripts; nothing else is printed but errors")
     run.add_argument("--mcap", action=argparse.BooleanOptionalAction, default=None,
                      help="write the run log DIR/run.mcap (default: the scene's [output] mcap, true)")
     run.add_argument("--preview", action=argparse.BooleanOptionalAction, default=None,
                      help="render a preview into DIR/preview (default: the scene's [output] preview)")
     run.set_defaults(handler=_run)
 
+    _batch_parser(commands)
     check = commands.add_parser("check", help="check a scene file without solving it")
     check.add_argument("scene", metavar="SCENE.toml", help="the scene file")
     check.set_defaults(handler=_check)
@@ -114,6 +119,36 @@ def _preview_parser(commands) -> None:
     preview.set_defaults(handler=_preview)
 
 
+def _batch_parser(commands) -> None:
+    batch = commands.add_parser(
+        "batch", help="run the variations of a base scene as parallel jobs, with an index of their results",
+        description="Expand BATCH.toml (a base scene plus [set], [grid] and [random] variations; see "
+                    "docs/batch.md) into jobs and run them in parallel, each into DIR/jobs/<id>/, with "
+                    "DIR/index.csv and DIR/index.json listing every job's parameters, status, wall time "
+                    "and key results. Exit status 0 when every job completed, 1 when any failed.")
+    batch.add_argument("batch", metavar="BATCH.toml", help="the batch file")
+    batch.add_argument("-o", "--output", metavar="DIR", help="output folder (default: the batch's output, "
+                                                             "out/<name>)")
+    batch.add_argument("-j", "--workers", type=int, metavar="N",
+                       help="local worker processes (default: all cores)")
+    where = batch.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the running Dask cluster at this "
+                                                                      "scheduler address")
+    where.add_argument("--dask-local", type=int, metavar="N",
+                       help="start a Dask LocalCluster of N worker processes for the batch")
+    again = batch.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="skip the jobs that completed with the same scene; run failed and missing ones")
+    again.add_argument("--overwrite", action="store_true", help="run every job again in a folder that holds "
+                                                                "a batch")
+    batch.add_argument("--list", action="store_true", help="list the jobs and their parameters; run nothing")
+    talk = batch.add_mutually_exclusive_group()
+    talk.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    talk.add_argument("--json", action="store_true",
+                      help="progress as JSON lines on stdout (start, one per finished job, end)")
+    batch.set_defaults(handler=_batch)
+
+
 def _bake_parser(commands) -> None:
     bake = commands.add_parser(
         "bake", help="write the USD stage (or one frame as a mesh file) of an earlier run, without solving",
@@ -180,7 +215,7 @@ def _run(args: argparse.Namespace) -> int:
             scene.output, mcap=scene.output.mcap if args.mcap is None else args.mcap,
             preview=scene.output.preview if args.preview is None else args.preview))
     out = args.output if args.output is not None else scene.output.dir
-    return _solve(scene, args.scene, out, args.quiet, args.command_line)
+    return _solve(scene, args.scene, out, args.quiet, args.command_line, json_lines=args.json)
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -207,12 +242,16 @@ def _demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _solve(scene, label: str, out, quiet: bool, command_line: list[str]) -> int:
-    """Run `scene` into `out` with progress on the terminal (`ropekit run` and `ropekit demo`)."""
+def _solve(scene, label: str, out, quiet: bool, command_line: list[str], json_lines: bool = False) -> int:
+    """Run `scene` into `out` with progress on the terminal (`ropekit run` and `ropekit demo`), or
+    as JSON lines on stdout."""
     from .preview.outputs import PREVIEW_DIR
+    from .progress import JsonLines, RunMeter
     from .run import RESULT_FILE, SUMMARY_FILE, run_scene
     from .runlog import RUN_LOG
 
+    if json_lines:
+        return _solve_json(scene, out, command_line, JsonLines(sys.stdout))
     say = (lambda text: None) if quiet else (lambda text: print(text, flush=True))
     say(f"running {label}: {_describe(scene)}")
 
@@ -222,7 +261,7 @@ def _solve(scene, label: str, out, quiet: bool, command_line: list[str]) -> int:
             f"residual {residuals[-1]:.2e}")
 
     dynamic = scene.analysis.kind == "dynamic"
-    meter = None if quiet or not dynamic else _Meter(sys.stderr)
+    meter = None if quiet or not dynamic else RunMeter(sys.stderr)
     start = time.perf_counter()
     try:
         try:
@@ -240,6 +279,80 @@ def _solve(scene, label: str, out, quiet: bool, command_line: list[str]) -> int:
     if scene.output.preview:
         say(f"rendered the preview into {out}/{PREVIEW_DIR}")
     return EXIT_OK
+
+
+def _solve_json(scene, out, command_line: list[str], emit) -> int:
+    """`ropekit run --json`: a "frame" (dynamics) or "load_step" event per report, then "end"."""
+    from .run import run_scene
+
+    start = time.perf_counter()
+
+    def progress(value: float, info: dict) -> None:
+        elapsed = time.perf_counter() - start
+        if scene.analysis.kind == "dynamic":
+            emit({"event": "frame", "t": value, "duration": info.get("duration"), "frame": info.get("frame"),
+                  "frames": info.get("frames"), "steps": info.get("steps"),
+                  "iterations": info.get("total_iterations"), "elapsed": elapsed})
+        else:
+            residuals = info.get("residuals") or [None]
+            emit({"event": "load_step", "load_factor": value, "iterations": info.get("iterations"),
+                  "residual": residuals[-1], "elapsed": elapsed})
+
+    status, message = "completed", ""
+    try:
+        run_scene(scene, out, progress=progress, command=command_line)
+    except ConvergenceError as exc:
+        status, message = "failed", str(exc)
+        raise
+    finally:
+        emit({"event": "end", "status": status, "message": message, "folder": str(out),
+              "wall_seconds": time.perf_counter() - start})
+    return EXIT_OK
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from .batch import DaskCluster, LocalPool, load_batch, run_batch
+    from .progress import BatchMeter, JsonLines, duration_text
+
+    batch = load_batch(args.batch)
+    if args.list:
+        for job in batch.jobs:
+            params = ", ".join(f"{key} = {value!r}" for key, value in job.params.items())
+            print(f"{job.id}  {params}" if params else job.id)
+        return EXIT_OK
+    for flag, value in (("--workers", args.workers), ("--dask-local", args.dask_local)):
+        if value is not None and value < 1:
+            raise ModelError(f"{flag} must be at least 1, got {value}")
+    if args.workers is not None and (args.scheduler or args.dask_local):
+        raise ModelError("--workers is for the local pool; a Dask cluster has its own workers")
+    if args.scheduler or args.dask_local:
+        executor = DaskCluster(args.scheduler, args.dask_local)
+    else:
+        executor = LocalPool(args.workers)
+    say = (lambda text: None) if args.quiet or args.json else (lambda text: print(text, flush=True))
+    meter = None if args.quiet or args.json else BatchMeter(sys.stderr)
+    emit = JsonLines(sys.stdout) if args.json else meter
+
+    def progress(event: dict) -> None:
+        if event["event"] == "start":
+            skipped = f", {event['skipped']} done already" if event["skipped"] else ""
+            say(f"batch {event['batch']!r}: {_plural(event['jobs'], 'job')}{skipped}; running "
+                f"{event['to_run']} on {event['executor']} into {event['folder']}")
+        elif event["event"] == "job" and event["status"] != "completed" and meter is not None:
+            meter.note(f"  {event['id']} failed: {event['message']}")
+        if emit is not None:
+            emit(event)
+
+    try:
+        result = run_batch(batch, args.output, executor=executor, resume=args.resume, overwrite=args.overwrite,
+                           progress=progress)
+    finally:
+        if meter is not None:
+            meter.close()
+    failed = result.count("failed")
+    say(f"{result.count('completed')} completed, {failed} failed ({result.ran} run, {result.skipped} skipped) "
+        f"in {duration_text(meter.elapsed()) if meter else '?'}: {result.folder}/index.csv")
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def _bake(args: argparse.Namespace) -> int:
@@ -298,41 +411,6 @@ def _log(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-class _Meter:
-    """The progress of a dynamic run on one line of `stream`: rewritten in place on a terminal,
-    otherwise a line at every tenth of the duration."""
-
-    def __init__(self, stream) -> None:
-        self.stream = stream
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
-        self.shown = -1.0 if self.tty else 0.0  # wall time (terminal) or tenth of the duration last shown
-        self.width = 0
-        self.text = ""
-
-    def __call__(self, t: float, info: dict) -> None:
-        duration = info.get("duration") or t or 1.0
-        self.text = (f"  t = {t:.4g} / {duration:.4g} s, frame {info.get('frame', 0)}/{info.get('frames', 0)}, "
-                     f"{_plural(info.get('steps', 0), 'step')}")
-        if self.tty:
-            now = time.perf_counter()
-            if now - self.shown >= 0.1 or t >= duration:
-                self.shown = now
-                self.stream.write("\r" + self.text.ljust(self.width))
-                self.width = len(self.text)
-                self.stream.flush()
-        else:
-            tenth = math.floor(10.0 * t / duration + 1e-9)
-            if tenth > self.shown:
-                self.shown = tenth
-                print(self.text, file=self.stream, flush=True)
-
-    def close(self) -> None:
-        if self.tty and self.width:
-            self.stream.write("\r" + self.text.ljust(self.width) + "\n")
-            self.stream.flush()
-            self.width = 0
-
-
 def _error(message: str) -> None:
     print(f"ropekit: error: {' '.join(str(message).split())}", file=sys.stderr)
 
@@ -349,6 +427,9 @@ def main(argv: list[str] | None = None) -> int:
     except RopekitError as exc:  # ConvergenceError and any later runtime failure
         _error(exc)
         return EXIT_FAILED
+    except BrokenPipeError:  # the reader stopped listening (`ropekit batch --list | head`): not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     except OSError as exc:
         _error(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}")
         return EXIT_FAILED

@@ -39,7 +39,8 @@ SCENE_FILE = "scene.json"
 Progress = Callable[[float, dict], None]
 """Called after each converged load step with its load factor and statistics (statics), or after
 each output frame with its time [s] and the last step's statistics plus "duration", "frame",
-"frames" and "steps" (the number of time steps so far) (dynamics)."""
+"frames", "steps" (the number of time steps so far) and "total_iterations" (Newton iterations
+so far) (dynamics)."""
 
 
 def _static(scene: Scene, progress: Progress | None, on_step: Callable | None = None) -> Trajectory:
@@ -52,12 +53,20 @@ def _dynamic(scene: Scene, progress: Progress | None, on_step: Callable | None =
     info)` after every accepted step."""
     settings = scene.analysis.settings
     frames = math.floor(settings.duration * settings.fps + 1e-9)
+    iterations = 0
+
+    def step(state, info: dict) -> None:
+        nonlocal iterations
+        iterations += info["iterations"]
+        if on_step is not None:
+            on_step(state, info)
 
     def report(t: float, duration: float, info: dict) -> None:
         if progress is not None:
-            progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames})
+            progress(t, {**info, "duration": duration, "frame": round(t * settings.fps), "frames": frames,
+                         "total_iterations": iterations})
 
-    return solve_dynamic(scene.model, settings, progress=report, on_step=on_step)
+    return solve_dynamic(scene.model, settings, progress=report, on_step=step)
 
 
 def _arclength(scene: Scene, progress: Progress | None, on_step: Callable | None = None) -> Trajectory:

@@ -116,13 +116,17 @@ def _folder(source: str) -> str:
 
 
 def portable(doc: dict, folder: str) -> dict:
-    """A checked scene document with the files it reads (USD centerlines) as absolute paths, so
-    it loads the same model from anywhere (a run folder keeps it as scene.json)."""
+    """A scene document with the files it reads (USD centerlines, collider meshes) as absolute
+    paths, so it loads the same model from anywhere (a run folder keeps it as scene.json, a batch
+    sends it to its workers)."""
     doc = copy.deepcopy(doc)
-    for rod in doc.get("rods", {}).values():
-        centerline = rod.get("centerline", {})
-        if centerline.get("kind") == "usd":
-            centerline["file"] = os.path.normpath(os.path.join(folder, centerline["file"]))
+    rods = doc.get("rods", {})
+    files = [rod.get("centerline") for rod in (rods.values() if isinstance(rods, dict) else ())]
+    colliders = doc.get("colliders", [])
+    files += [c for c in (colliders if isinstance(colliders, list) else ()) if isinstance(c, dict)]
+    for table in files:
+        if isinstance(table, dict) and table.get("kind") in ("usd", "mesh") and isinstance(table.get("file"), str):
+            table["file"] = os.path.normpath(os.path.join(folder, table["file"]))
     return doc
 
 
@@ -324,9 +328,7 @@ class _Builder:
                 return Capsule(a=c["a"], b=c["b"], radius=c["radius"], friction=c["friction"])
             if kind == "box":
                 return Box(center=c["center"], size=c["size"], rotation=c["rotation"], friction=c["friction"])
-        file = Path(c["file"])
-        if not file.is_absolute():
-            file = Path(self.source).resolve().parent / file
+        file = Path(_folder(self.source)) / c["file"]  # an absolute file name stays as it is
         with self.at(path + ("file",)):
             if not file.is_file():
                 raise ModelError(f"no such mesh file: {str(file)!r}")

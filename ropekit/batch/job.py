@@ -1,0 +1,68 @@
+"""One job of a batch, as a worker process runs it: load the scene, run it in a private temporary
+folder, and send everything it wrote back to the process that owns the output tree.
+
+Shipping the files back (rather than writing into the output tree from the worker) is what lets
+the same job run in a local process pool and on a cluster whose machines do not share a file
+system, and it keeps every write to the output tree in one process, which writes each job's
+folder whole or not at all.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import RopekitError
+from ..run import SUMMARY_FILE, run_scene
+from ..scene.load import scene_from_dict
+
+COMPLETED, FAILED, PENDING = "completed", "failed", "pending"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a job did: its status ("completed" or "failed"), the one-line error of a failure,
+    its wall time [s] in the worker, its summary.json (None when it failed before solving) and the
+    files it wrote, by path relative to its folder."""
+
+    id: str
+    status: str
+    message: str
+    wall_seconds: float
+    summary: dict | None
+    files: dict[str, bytes] = field(repr=False, default_factory=dict)
+
+
+def run_job(job_id: str, document: dict, source: str) -> Outcome:
+    """Run one scene document; never raises for a bad scene or a failed solve (the failure is the
+    outcome), only for an interrupt. `source` names the job in error messages."""
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="ropekit-job-") as tmp:
+        status, message = COMPLETED, ""
+        try:
+            scene = scene_from_dict(document, source=source)
+            run_scene(scene, tmp, command=["ropekit", "batch", source])
+        except RopekitError as exc:
+            status, message = FAILED, _one_line(str(exc))
+        except Exception as exc:  # a bug, or an OSError of the worker's disk: still only this job's failure
+            status, message = FAILED, _one_line(f"{type(exc).__name__}: {exc}")
+        files = _read_tree(Path(tmp))
+    summary = json.loads(files[SUMMARY_FILE]) if SUMMARY_FILE in files else None
+    return Outcome(job_id, status, message, time.perf_counter() - start, summary, files)
+
+
+def _read_tree(folder: Path) -> dict[str, bytes]:
+    files = {}
+    for root, _, names in os.walk(folder):
+        for name in sorted(names):
+            path = Path(root) / name
+            files[path.relative_to(folder).as_posix()] = path.read_bytes()
+    return dict(sorted(files.items()))
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
