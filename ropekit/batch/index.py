@@ -79,6 +79,7 @@ def store(root: Path, job: Job, outcome: Outcome, record: Iterable[str] = ()) ->
     jobs.mkdir(parents=True, exist_ok=True)
     tmp = jobs / f".tmp-{job.id}-{uuid.uuid4().hex[:12]}"
     try:
+        tmp.mkdir()
         for name, data in outcome.files.items():
             path = tmp / name
             path.parent.mkdir(parents=True, exist_ok=True)

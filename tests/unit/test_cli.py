@@ -13,34 +13,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_runner import ROOT, assert_one_error_line, ropekit
 from scene_texts import cantilever_toml, swing_toml
 
 from ropekit.errors import ConvergenceError
 from ropekit.run import run_scene
 from ropekit.scene import scene_from_dict
 
-ROOT = Path(__file__).resolve().parents[2]
 SCENES = ROOT / "assets" / "scenes"
 
 GOOD = cantilever_toml("tiny", 'probes = [{ rod = "beam", at = "end" }]')
 
 
 DYNAMIC = swing_toml('probes = [{ rod = "rope", at = "end" }]')
-
-
-def ropekit(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "ropekit", *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=120)
-
-
-def assert_one_error_line(proc: subprocess.CompletedProcess, *fragments: str) -> None:
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("ropekit: error: "), lines[0]
-    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
-    for fragment in fragments:
-        assert fragment in lines[0]
 
 
 @pytest.fixture

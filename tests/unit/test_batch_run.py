@@ -1,0 +1,167 @@
+"""Batches that really run: the local pool and a Dask LocalCluster give the same outputs, failures
+stay in their job, --resume reruns only what is not done, and a batch killed mid-run and resumed
+ends with the outputs of an uninterrupted one."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_runner import ROOT, ropekit
+from scene_texts import cantilever_toml, swing_toml
+
+from ropekit.batch import DaskCluster, LocalPool, load_batch, run_batch, run_scenes
+from ropekit.batch.index import INDEX_CSV, INDEX_JSON, JOB_FILE, JOBS_DIR
+from ropekit.scene import load_scene, scene_from_dict
+from ropekit.solvers.static import solve_static
+
+GRID = """
+[batch]
+name = "beams"
+scene = "beam.toml"
+
+[set]
+"output.mcap" = false
+
+[grid]
+"rods.beam.elements" = {elements}
+"loads[0].force" = [[0, 0, -5], [0, 0, -10], [0, 0, -20], [0, 0, -40]]
+"""
+
+
+def beam_batch(folder: Path, elements: str = "[4, 8]") -> Path:
+    (folder / "beam.toml").write_text(cantilever_toml("beam", 'probes = [{ rod = "beam", at = "end" }]'))
+    path = folder / "beams.toml"
+    path.write_text(GRID.format(elements=elements))
+    return path
+
+
+def rows_without_times(folder: Path) -> list[dict]:
+    rows = json.loads((folder / INDEX_JSON).read_text())["rows"]
+    return [{k: v for k, v in row.items() if k != "wall_seconds"} for row in rows]
+
+
+def job_files(folder: Path) -> dict[str, bytes]:
+    """Every job's files, summary.json without its wall time (the one thing that differs run to run)."""
+    files = {}
+    for path in sorted((folder / JOBS_DIR).rglob("*")):
+        if path.is_file() and path.name != JOB_FILE:
+            data = path.read_bytes()
+            if path.name == "summary.json":
+                summary = json.loads(data)
+                summary.pop("wall_seconds")
+                data = json.dumps(summary, sort_keys=True).encode()
+            files[path.relative_to(folder).as_posix()] = data
+    return files
+
+
+def test_local_pool_and_dask_give_identical_results(tmp_path):
+    batch = load_batch(beam_batch(tmp_path))
+    pool = run_batch(batch, tmp_path / "pool", executor=LocalPool(2))
+    dask = run_batch(batch, tmp_path / "dask", executor=DaskCluster(local_workers=2))
+    assert pool.ok and dask.ok and pool.ran == dask.ran == 8
+    assert rows_without_times(tmp_path / "pool") == rows_without_times(tmp_path / "dask")
+    pool_files, dask_files = job_files(tmp_path / "pool"), job_files(tmp_path / "dask")
+    assert len(pool_files) == 8 * 3 and pool_files == dask_files  # result.npz, summary.json, scene.json
+    # the index holds each job's parameters and its tip position, and they are the run's own
+    for row in json.loads((tmp_path / "pool" / INDEX_JSON).read_text())["rows"]:
+        summary = json.loads((tmp_path / "pool" / row["folder"] / "summary.json").read_text())
+        assert row["results"]["probes[0].position"] == summary["probes"][0]["position"]
+        assert summary["status"] == "completed" and row["params"]["rods.beam.elements"] in (4, 8)
+    csv_lines = (tmp_path / "pool" / INDEX_CSV).read_text().splitlines()
+    assert len(csv_lines) == 9 and "probes[0].position[2]" in csv_lines[0]
+
+
+def test_a_failing_job_stays_local_and_resume_reruns_only_it(tmp_path):
+    path = beam_batch(tmp_path, elements="[4, 0]")  # 0 elements: jobs 4..7 cannot be built
+    first = ropekit("batch", path.name, "-j", "2", "-q", cwd=tmp_path)
+    assert first.returncode == 1 and first.stderr == ""
+    index = json.loads((tmp_path / "out" / "beams" / INDEX_JSON).read_text())
+    assert (index["completed"], index["failed"], index["pending"]) == (4, 4, 0)
+    for row in index["rows"][4:]:
+        assert row["status"] == "failed"
+        assert "job_0004" in index["rows"][4]["message"] and "rods.beam.elements" in row["message"]
+    again = ropekit("batch", path.name, "--resume", "--json", cwd=tmp_path)
+    events = [json.loads(line) for line in again.stdout.splitlines()]
+    assert events[0]["skipped"] == 4 and sorted(e["id"] for e in events if e["event"] == "job") == [
+        "job_0004", "job_0005", "job_0006", "job_0007"]
+    # the variation fixed, a resume reruns the changed jobs only
+    path.write_text(GRID.format(elements="[4, 8]"))
+    fixed = ropekit("batch", path.name, "--resume", "--json", cwd=tmp_path)
+    assert fixed.returncode == 0, fixed.stderr
+    events = [json.loads(line) for line in fixed.stdout.splitlines()]
+    assert events[-1] == {**events[-1], "completed": 8, "failed": 0, "ran": 4, "skipped": 4}
+
+
+def test_a_solver_failure_is_recorded_with_its_summary(tmp_path):
+    (tmp_path / "beam.toml").write_text(cantilever_toml("beam"))
+    (tmp_path / "b.toml").write_text('[batch]\nscene = "beam.toml"\n[grid]\n"analysis.max_iterations" = [25, 1]\n'
+                                     '"loads[0].force" = [[0, 0, -400]]\n')
+    result = run_batch(tmp_path / "b.toml", tmp_path / "out", workers=1)
+    ok, bad = result.rows
+    assert ok["status"] == "completed" and bad["status"] == "failed" and "load" in bad["message"]
+    summary = json.loads((tmp_path / "out" / bad["folder"] / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["message"]
+
+
+def test_run_scenes_returns_each_result_in_order(tmp_path):
+    (tmp_path / "a.toml").write_text(cantilever_toml("a"))
+    scene = load_scene(tmp_path / "a.toml")
+    doc = json.loads(json.dumps(scene.document))
+    doc["rods"]["beam"]["elements"] = 6
+    broken = {**doc, "rods": {"beam": {**doc["rods"]["beam"], "elements": 0}}}
+    results = run_scenes([scene, doc, tmp_path / "a.toml", broken], workers=2)
+    assert [r.status for r in results] == ["completed"] * 3 + ["failed"]
+    assert results[3].trajectory is None and "elements" in results[3].message
+    direct = solve_static(scene.model, scene.analysis.settings)
+    np.testing.assert_array_equal(results[0].trajectory.q, direct.q)
+    np.testing.assert_array_equal(results[2].trajectory.q, direct.q)
+    six = scene_from_dict(doc)
+    np.testing.assert_array_equal(results[1].trajectory.q, solve_static(six.model, six.analysis.settings).q)
+    assert all(r.folder is None for r in results)
+
+
+def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
+    (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
+    (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n[grid]\n'
+                                     '"rods.rope.section.diameter" = [0.006, 0.008, 0.01, 0.012, 0.014, 0.016]\n')
+    whole = ropekit("batch", "b.toml", "-o", "whole", "-j", "1", "-q", cwd=tmp_path, timeout=300)
+    assert whole.returncode == 0, whole.stderr
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "1", "-q"],
+                            cwd=tmp_path, env=env, start_new_session=True)
+    jobs = tmp_path / "cut" / JOBS_DIR
+    deadline = time.monotonic() + 120
+    while not (jobs / "job_0001" / JOB_FILE).exists():
+        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be killed"
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)  # the batch and its worker, mid-run
+    proc.wait()
+    finished = [p for p in jobs.iterdir() if not p.name.startswith(".tmp-")]
+    assert 2 <= len(finished) < 6
+    assert all((p / JOB_FILE).is_file() and (p / "result.npz").is_file() for p in finished)  # whole or absent
+
+    resumed = ropekit("batch", "b.toml", "-o", "cut", "--resume", "-q", cwd=tmp_path, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not list(jobs.glob(".tmp-*"))
+    assert job_files(tmp_path / "cut") == job_files(tmp_path / "whole")
+    assert rows_without_times(tmp_path / "cut") == rows_without_times(tmp_path / "whole")
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (("--workers", "0"), "--workers must be at least 1"),
+    (("--dask-local", "2", "--workers", "2"), "--workers is for the local pool"),
+])
+def test_bad_arguments_exit_2(tmp_path, args, fragment):
+    beam_batch(tmp_path)
+    proc = ropekit("batch", "beams.toml", *args, cwd=tmp_path)
+    assert proc.returncode == 2 and fragment in proc.stderr and not (tmp_path / "out").exists()
