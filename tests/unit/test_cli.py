@@ -131,13 +131,29 @@ def test_dynamic_run_reports_progress_on_stderr(tmp_path):
     assert len(out) == 2
     progress = proc.stderr.splitlines()  # not a terminal: a line per tenth of the duration (one per frame here)
     assert len(progress) == 5 and progress[-1].startswith("  t = 0.1 / 0.1 s, frame 5/5, ")
-    assert progress[-1].endswith(" steps")
+    assert progress[-1].endswith(" iterations/s, 0.0 s left")
     summary = json.loads((tmp_path / "out" / "swing" / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["frames"] == 6
-    assert progress[-1] == f"  t = 0.1 / 0.1 s, frame 5/5, {summary['steps']['count']} steps"
+    assert progress[-1].startswith(f"  t = 0.1 / 0.1 s, frame 5/5, {summary['steps']['count']} steps, ")
     proc = ropekit("run", "swing.toml", "-q", "-o", "quiet", cwd=tmp_path)
     assert proc.returncode == 0 and proc.stdout == "" and proc.stderr == ""
     assert (tmp_path / "quiet" / "result.npz").exists()
+
+
+def test_json_progress_is_one_object_per_frame(tmp_path):
+    (tmp_path / "swing.toml").write_text(DYNAMIC)
+    proc = ropekit("run", "swing.toml", "--json", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stderr == ""
+    events = [json.loads(line) for line in proc.stdout.splitlines()]
+    summary = json.loads((tmp_path / "out" / "swing" / "summary.json").read_text())
+    frames = [e for e in events if e["event"] == "frame"]
+    assert [e["frame"] for e in frames] == [1, 2, 3, 4, 5] and frames[-1]["t"] == 0.1
+    assert frames[-1]["steps"] == summary["steps"]["count"]
+    assert frames[-1]["iterations"] == sum(summary["steps"]["iterations"])
+    assert events[-1]["event"] == "end" and events[-1]["status"] == "completed" and len(events) == 6
+    (tmp_path / "beam.toml").write_text(GOOD)
+    static = [json.loads(line) for line in ropekit("run", "beam.toml", "--json", cwd=tmp_path).stdout.splitlines()]
+    assert [e["event"] for e in static] == ["load_step", "load_step", "end"] and static[1]["load_factor"] == 1.0
 
 
 def test_dynamic_failure_exits_1_with_partial_results(tmp_path):

@@ -1,0 +1,84 @@
+"""Batch benchmark: 32 jobs, each a 20-element rope swinging for 1 s of dynamics (the rope of
+assets/scenes/pendulum_rope.toml with seeded random thickness, stiffness and density), run by
+`run_batch` through the local process pool with 1 and with 2 workers and through a Dask
+LocalCluster with 2 workers, each into a fresh folder.
+
+Prints one JSON object per executor (wall time of the whole batch including starting the workers,
+jobs per second, speed-up over the 1-worker pool in the same run, the sum of the jobs' own wall
+times) and a summary with the issue's goals: at least 1.8x on 2 workers, and a Dask overhead
+(Dask's wall time minus the 2-worker pool's) under 1 s per batch. The three runs' result.npz
+files are compared byte for byte.
+
+    python scripts/bench/batch.py [--jobs 32] [--duration 1.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+from ropekit.batch import DaskCluster, LocalPool, batch_from_dict, run_batch
+from ropekit.batch.index import JOBS_DIR
+
+SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "pendulum_rope.toml"
+GOAL_SPEEDUP = 1.8
+GOAL_DASK_OVERHEAD = 1.0
+
+
+def bench_batch(jobs: int, duration: float):
+    return batch_from_dict({
+        "batch": {"name": "bench", "scene": str(SCENE)},
+        "set": {"rods.rope.elements": 20, "analysis.duration": duration, "output.usd": False, "output.mcap": False},
+        "random": {"count": jobs, "seed": 1, "rods.rope.section.diameter": {"log_uniform": [0.006, 0.02]},
+                   "materials.rubber.youngs_modulus": {"log_uniform": [10e6, 40e6]},
+                   "materials.rubber.density": {"uniform": [900, 1500]}},
+    }, source="<bench>")
+
+
+def results(folder: Path) -> dict[str, bytes]:
+    return {p.parent.name: p.read_bytes() for p in sorted((folder / JOBS_DIR).glob("*/result.npz"))}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--jobs", type=int, default=32)
+    parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per job")
+    args = parser.parse_args()
+    batch = bench_batch(args.jobs, args.duration)
+    executors = [("pool_1", LocalPool(1)), ("pool_2", LocalPool(2)), ("dask_2", DaskCluster(local_workers=2))]
+    rows, outputs = {}, {}
+    with tempfile.TemporaryDirectory(prefix="ropekit-bench-batch-") as tmp:
+        for name, executor in executors:
+            start = time.perf_counter()
+            result = run_batch(batch, Path(tmp) / name, executor=executor)
+            wall = time.perf_counter() - start
+            if not result.ok:
+                raise SystemExit(f"{name}: {result.count('failed')} jobs failed: "
+                                 f"{[r['message'] for r in result.rows if r['status'] != 'completed'][:1]}")
+            outputs[name] = results(Path(tmp) / name)
+            rows[name] = {
+                "executor": name, "description": executor.describe(), "jobs": len(batch.jobs),
+                "wall_seconds": round(wall, 3), "jobs_per_second": round(len(batch.jobs) / wall, 3),
+                "job_seconds_sum": round(sum(r["wall_seconds"] for r in result.rows), 3),
+            }
+            rows[name]["speedup_vs_pool_1"] = round(rows["pool_1"]["wall_seconds"] / wall, 3)
+            print(json.dumps(rows[name]), flush=True)
+    speedup = rows["pool_2"]["speedup_vs_pool_1"]
+    overhead = rows["dask_2"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
+    print(json.dumps({
+        "summary": True, "machine": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+        "jobs": len(batch.jobs), "simulated_seconds_per_job": args.duration,
+        "speedup_pool_2": speedup, "goal_speedup": GOAL_SPEEDUP, "speedup_met": speedup >= GOAL_SPEEDUP,
+        "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
+        "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
+        "identical_results": outputs["pool_1"] == outputs["pool_2"] == outputs["dask_2"],
+    }), flush=True)
+
+
+if __name__ == "__main__":
+    main()
