@@ -365,6 +365,16 @@ def read_curve(file: str | os.PathLike, prim: str, curve: int = 0, time: float |
     """Curve number `curve` of the BasisCurves prim at path `prim` in the USD file `file`, at time
     code `time` (default: the earliest time sample, or the default value). Converted from the
     stage's metersPerUnit and upAxis and the prim's local-to-world transform."""
+    curves, _ = read_curves(file, prim, time)
+    if not 0 <= curve < len(curves):
+        raise UsdError(f"prim {prim!r} has {len(curves)} curve{'s' if len(curves) != 1 else ''}; "
+                       f"there is no curve {curve}", field="curve")
+    return curves[curve]
+
+
+def read_curves(file: str | os.PathLike, prim: str, time: float | None = None) -> tuple[list[CurveData], list]:
+    """Every curve of a BasisCurves prim (see read_curve) and each curve's widths [m]: an array
+    per curve (one width per vertex, or one for the curve), or None when the prim has none."""
     _require_pxr()
     from pxr import Sdf, Tf, Usd, UsdGeom
 
@@ -392,15 +402,10 @@ def read_curve(file: str | os.PathLike, prim: str, curve: int = 0, time: float |
     if points is None or counts is None or len(counts) == 0:
         raise UsdError(f"prim {prim!r} in {file} has no points or curveVertexCounts", field="prim")
     counts = np.asarray(counts, dtype=int)
-    if not 0 <= curve < len(counts):
-        raise UsdError(f"prim {prim!r} has {len(counts)} curve{'s' if len(counts) != 1 else ''}; "
-                       f"there is no curve {curve}", field="curve")
     pts = np.asarray(points, dtype=float)
     if counts.sum() != len(pts) or np.any(counts < 1):
         raise UsdError(f"prim {prim!r} in {file}: curveVertexCounts do not add up to the {len(pts)} points",
                        field="prim")
-    start = int(counts[:curve].sum())
-    pts = pts[start:start + counts[curve]]
     kind = curves.GetTypeAttr().Get()
     basis = curves.GetBasisAttr().Get() if kind == "cubic" else "linear"
     if basis not in ("bezier", "bspline", "catmullRom", "linear"):
@@ -416,7 +421,25 @@ def read_curve(file: str | os.PathLike, prim: str, curve: int = 0, time: float |
     pts = space.to_ropekit(pts)
     if not np.all(np.isfinite(pts)):
         raise UsdError(f"prim {prim!r} in {file} has non-finite points", field="prim")
-    return CurveData(str(basis), pts, wrap == "periodic")
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    out = [CurveData(str(basis), pts[a:b], wrap == "periodic") for a, b in zip(starts[:-1], starts[1:])]
+    return out, _curve_widths(curves, code, counts, space, float(np.linalg.norm(world[0, :3])))
+
+
+def _curve_widths(curves, code, counts: np.ndarray, space: Space, scale: float) -> list:
+    """Per curve, its widths in metres (vertex, varying or uniform interpolation), or None each."""
+    widths = curves.GetWidthsAttr().Get(code)
+    if widths is None or len(widths) == 0:
+        return [None] * len(counts)
+    w = np.asarray(widths, dtype=float) * space.meters_per_unit * scale
+    if len(w) == 1:  # constant
+        return [w.copy() for _ in counts]
+    if len(w) == len(counts):  # uniform: one per curve
+        return [w[i:i + 1] for i in range(len(counts))]
+    if len(w) == counts.sum():  # vertex (or varying for linear curves)
+        starts = np.concatenate([[0], np.cumsum(counts)])
+        return [w[a:b] for a, b in zip(starts[:-1], starts[1:])]
+    return [np.array([np.mean(w)]) for _ in counts]  # varying on cubic curves: one width per curve suffices
 
 
 def _first_line(exc: Exception) -> str:

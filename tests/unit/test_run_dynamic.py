@@ -10,8 +10,8 @@ import os
 import numpy as np
 import pytest
 
-from ropekit.cli import _Meter
 from ropekit.errors import ConvergenceError
+from ropekit.progress import BatchMeter, RunMeter, duration_text
 from ropekit.run import dumps, run_scene
 from ropekit.scene import scene_from_dict
 from ropekit.solvers.static import solve_static
@@ -170,22 +170,44 @@ class _Stream(io.StringIO):
 
 def _report(meter, frames=20, duration=1.0):
     for k in range(1, frames + 1):
-        meter(k * duration / frames, {"duration": duration, "frame": k, "frames": frames, "steps": 3 * k})
+        meter(k * duration / frames, {"duration": duration, "frame": k, "frames": frames, "steps": 3 * k,
+                                      "total_iterations": 6 * k})
     meter.close()
 
 
 def test_progress_meter_lines():
     stream = _Stream(tty=False)
-    _report(_Meter(stream))
+    _report(RunMeter(stream))
     lines = stream.getvalue().splitlines()
     assert len(lines) == 10  # one per tenth of the duration
-    assert lines[-1] == "  t = 1 / 1 s, frame 20/20, 60 steps"
-    assert lines[0] == "  t = 0.1 / 1 s, frame 2/20, 6 steps"
+    assert lines[0].startswith("  t = 0.1 / 1 s, frame 2/20, 6 steps, ") and lines[0].endswith(" left")
+    assert lines[-1].startswith("  t = 1 / 1 s, frame 20/20, 60 steps, ")
+    assert lines[-1].endswith(" iterations/s, 0.0 s left")
 
 
 def test_progress_meter_on_a_terminal():
     stream = _Stream(tty=True)
-    _report(_Meter(stream))
+    _report(RunMeter(stream))
     text = stream.getvalue()
-    assert text.startswith("\r") and text.endswith("\n") and text.count("\n") == 1
-    assert text.rsplit("\r", 1)[1] == "  t = 1 / 1 s, frame 20/20, 60 steps\n"
+    assert text.startswith("\r  [") and text.endswith("\n") and text.count("\n") == 1
+    last = text.rsplit("\r", 1)[1]
+    assert last.startswith("  [####################] t = 1 / 1 s, frame 20/20, 60 steps, ")
+
+
+def test_batch_meter_counts_jobs_and_failures():
+    stream = _Stream(tty=False)
+    meter = BatchMeter(stream)
+    meter({"event": "start"})
+    for k in range(1, 5):
+        meter({"event": "job", "done": k, "to_run": 4, "failed": k // 4, "elapsed": 2.0 * k, "eta": 2.0 * (4 - k)})
+    meter.note("  job_0003 failed: why")
+    assert stream.getvalue().splitlines() == [
+        "  1/4 jobs, 2.0 s elapsed, 6.0 s left", "  2/4 jobs, 4.0 s elapsed, 4.0 s left",
+        "  3/4 jobs, 6.0 s elapsed, 2.0 s left", "  4/4 jobs, 1 failed, 8.0 s elapsed, 0.0 s left",
+        "  job_0003 failed: why"]
+
+
+@pytest.mark.parametrize("seconds, text", [(None, "?"), (3.21, "3.2 s"), (42.4, "42 s"), (185, "3 min 05 s"),
+                                           (7620, "2 h 07 min")])
+def test_duration_text(seconds, text):
+    assert duration_text(seconds) == text
