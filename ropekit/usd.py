@@ -23,7 +23,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -40,6 +40,7 @@ from .errors import BakeError, ModelError, UsdError
 WORLD = "/World"
 LOOKS = "/World/Looks"
 COLLIDERS = "/World/colliders"
+GROOMS = "/World/grooms"
 
 
 def _require_pxr() -> None:
@@ -72,10 +73,11 @@ def prim_names(names: list[str]) -> dict[str, str]:
 
 
 def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, options: BakeOptions,
-                colliders: dict | None = None) -> None:
+                colliders: dict | None = None, grooms: Sequence = ()) -> None:
     """Write the baked `rods` to a new stage at `path` (.usda, .usdc or .usdz, by extension),
-    with optional static `colliders` (name -> trimesh.Trimesh, metres, Z up). The file appears
-    complete or not at all: it is written to a temporary name in the target folder, then renamed."""
+    with optional static `colliders` (name -> trimesh.Trimesh, metres, Z up) and baked grooms
+    (bake.groom.BakedGroom). The file appears complete or not at all: it is written to a
+    temporary name in the target folder, then renamed."""
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in STAGE_FORMATS:
@@ -87,7 +89,7 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
     folder = os.path.dirname(os.path.abspath(path))
     stem = os.path.splitext(os.path.basename(path))[0]
     texture = f"{stem}_stripes.png" if options.stripes else None
-    stage = _build(rods, timing, options, texture, colliders or {})
+    stage = _build(rods, timing, options, texture, colliders or {}, grooms)
     work = tempfile.mkdtemp(dir=folder, prefix=f".tmp-{stem}-")
     try:
         layer_ext = "usdc" if ext == "usdz" else ext
@@ -121,8 +123,9 @@ def _umask() -> int:
     return mask
 
 
-def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict):
-    """The stage in memory: its metadata, each rod's prims and material, the colliders."""
+def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict,
+           grooms: Sequence = ()):
+    """The stage in memory: its metadata, each rod's prims and material, the grooms, the colliders."""
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
     space = options.space
@@ -152,6 +155,9 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
         for gprim in bound:
             UsdShade.MaterialBindingAPI.Apply(gprim.GetPrim()).Bind(material)
             gprim.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(*options.color)]))
+    groom_names = prim_names([g.name for g in grooms])
+    for groom in grooms:
+        _groom(stage, Sdf.Path(GROOMS).AppendChild(groom_names[groom.name]), groom, codes, options)
     collider_names = prim_names(list(colliders))
     for name, mesh in colliders.items():
         write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
@@ -210,6 +216,59 @@ def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
         extent_attr.Set(_extent(p, 0.5 * width), code)
         strain.Set(_floats(samples.strains[t, :, 0]), code)
         twist.Set(_floats(samples.strains[t, :, 1]), code)
+    return curves
+
+
+def _groom(stage, path, groom, codes, options: BakeOptions) -> None:
+    """A groom as GROOM/strands (one BasisCurves prim, every strand a curve), GROOM/render (the
+    render strands, when there are any) and GROOM/root (the root surface, time-sampled when it
+    moves); widths per vertex."""
+    from pxr import Gf, Usd, UsdGeom, Vt
+
+    space = options.space
+    for parent in reversed(path.GetParentPath().GetPrefixes()):
+        if not stage.GetPrimAtPath(parent):
+            UsdGeom.Xform.Define(stage, parent)
+    UsdGeom.Xform.Define(stage, path).GetPrim().SetCustomDataByKey("ropekit:groom", groom.name)
+    frames = groom.points.shape[0]
+    _curve_set(stage, path.AppendChild("strands"), lambda k: groom.points[k], groom.widths, frames, codes, options)
+    if groom.render is not None:
+        _curve_set(stage, path.AppendChild("render"), groom.render, groom.render_widths, frames, codes, options)
+    root = UsdGeom.Mesh.Define(stage, path.AppendChild("root"))
+    root.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    faces = np.asarray(groom.faces, dtype=np.int32)
+    root.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)))
+    root.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.ravel()))
+    root.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(0.8, 0.7, 0.6)]))
+    points_attr, extent_attr = root.CreatePointsAttr(), root.CreateExtentAttr()
+    moving = not np.all(groom.surface == groom.surface[:1])
+    for k, code in enumerate(codes if moving else codes[:1]):
+        p = space.points(groom.surface[k])
+        points_attr.Set(_f3(p), code if moving else Usd.TimeCode.Default())
+        extent_attr.Set(_extent(p), code if moving else Usd.TimeCode.Default())
+
+
+def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, options: BakeOptions):
+    """Many curves in one BasisCurves prim: `points_at(k)` (curves, n, 3) [m] at time sample k."""
+    from pxr import UsdGeom, Vt
+
+    space = options.space
+    curves = UsdGeom.BasisCurves.Define(stage, path)
+    curves.CreateTypeAttr(UsdGeom.Tokens.cubic if options.curves == "bezier" else UsdGeom.Tokens.linear)
+    curves.CreateBasisAttr(UsdGeom.Tokens.bezier)
+    curves.CreateWrapAttr(UsdGeom.Tokens.nonperiodic)
+    first = points_at(0)
+    count, n = first.shape[0], first.shape[1]
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(count, n, dtype=np.int32)))
+    vertex_widths = np.repeat(space.lengths(np.asarray(widths, dtype=float)), n)
+    curves.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+    curves.CreateWidthsAttr(_floats(vertex_widths))  # constant in time
+    points_attr, extent_attr = curves.CreatePointsAttr(), curves.CreateExtentAttr()
+    pad = 0.5 * float(vertex_widths.max())
+    for k, code in enumerate(codes[:frames]):
+        p = space.points((first if k == 0 else points_at(k)).reshape(-1, 3))
+        points_attr.Set(_f3(p), code)
+        extent_attr.Set(_extent(p, pad), code)
     return curves
 
 

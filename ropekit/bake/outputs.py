@@ -10,6 +10,7 @@ import numpy as np
 from ..errors import BakeError
 from ..model.colliders import display_meshes
 from .options import BakeOptions
+from .groom import bake_grooms
 from .rods import bake_rods
 from .space import Space
 from .timing import timing
@@ -24,7 +25,9 @@ def bake_usd(trajectory, path: str | os.PathLike, options: BakeOptions = BakeOpt
     written as static meshes."""
     from ..usd import write_stage
 
-    write_stage(path, bake_rods(trajectory, options), timing(trajectory, options.fps or fps), options, colliders)
+    rods = bake_rods(trajectory, options)
+    grooms, rods = bake_grooms(trajectory.model, rods, trajectory.time, options.curves)
+    write_stage(path, rods, timing(trajectory, options.fps or fps), options, colliders, grooms)
 
 
 def bake_scene(folder: str | os.PathLike, scene, trajectory, options: BakeOptions | None = None,

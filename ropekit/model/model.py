@@ -201,6 +201,7 @@ class Model:
     damping: Damping = field(default_factory=Damping)
     colliders: tuple = ()
     contact: ContactSettings | None = None  # None: no contact unless colliders or self_contact ask
+    grooms: tuple = ()  # groom.Groom: which rods are the strands of a groom, for the bakers
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rods", tuple(self.rods))
@@ -227,15 +228,24 @@ class Model:
                         raise ModelError(f"fix values: unknown unknowns {sorted(bad)}; valid: {list(DOF_NAMES)}")
             if isinstance(item, Joint):
                 self.rod(item.other).arc_length(item.other_at, "joint other_at")
+        object.__setattr__(self, "grooms", tuple(self.grooms))
+        for groom in self.grooms:
+            missing = set(groom.rods) - set(names)
+            if missing:
+                raise ModelError(f"groom {groom.name!r}: its strands {sorted(missing)[:3]} are not rods of the model")
 
     def rod(self, name: str) -> Rod:
-        for r in self.rods:
-            if r.name == name:
-                return r
-        raise ModelError(f"unknown rod {name!r}; rods are {[r.name for r in self.rods]}")
+        return self.rods[self.rod_index(name)]
 
     def rod_index(self, name: str) -> int:
-        return self.rods.index(self.rod(name))
+        index = self._rod_indices.get(name)
+        if index is None:
+            raise ModelError(f"unknown rod {name!r}; rods are {[r.name for r in self.rods][:20]}")
+        return index
+
+    @cached_property
+    def _rod_indices(self) -> dict[str, int]:
+        return {r.name: i for i, r in enumerate(self.rods)}
 
     @cached_property
     def constraint_system(self):

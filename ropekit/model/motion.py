@@ -137,4 +137,45 @@ class Keyframes:
         return np.array([np.interp(tc, self.times, self.positions[:, c]) for c in range(3)])
 
 
-Motion = Spin | Keyframes
+@dataclass(frozen=True, eq=False)
+class Riding:
+    """A point carried by a rigid body: the body turns by `body`'s rotation about `origin` (a
+    point of the body at rest [m, global]) and `origin` moves as `body` moves a held point. A
+    hair root riding on an animated head; the held frame turns with the body."""
+
+    body: "Spin | Keyframes"
+    origin: np.ndarray
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.body, (Spin, Keyframes)):
+            raise ModelError(f"a riding point needs a spin or keyframes, got {self.body!r}")
+        origin = np.asarray(self.origin, dtype=float)
+        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+            raise ModelError(f"a riding point's origin must be three finite numbers, got {self.origin!r}")
+        object.__setattr__(self, "origin", origin)
+
+    @property
+    def times(self) -> np.ndarray | None:
+        return self.body.times
+
+    def rotation(self, t: float) -> Rotation:
+        return self.body.rotation(t)
+
+    def matrix(self, t: float) -> np.ndarray:
+        return self._pose(t)[0]
+
+    def position(self, t: float, rest: np.ndarray) -> np.ndarray:
+        turn, origin = self._pose(t)
+        return origin + turn @ (np.asarray(rest, dtype=float) - self.origin)
+
+    def _pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The body's rotation and the origin's position at t, kept for the last t asked: all the
+        roots of a groom share one Riding and ask at the same times."""
+        last = getattr(self, "_last", None)
+        if last is None or last[0] != t:
+            last = (t, self.body.matrix(t), self.body.position(t, self.origin))
+            object.__setattr__(self, "_last", last)
+        return last[1], last[2]
+
+
+Motion = Spin | Keyframes | Riding

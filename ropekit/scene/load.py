@@ -27,7 +27,11 @@ from ..model import (
     Arc, Circle, Clamp, Curve, Damping, DistributedForce, Fix, Helix, Joint, Keyframes, Line, Material,
     Model, Pin, PointForce, PointMoment, Rod, Rotate, Spin, circle, ellipse, rectangle, tube,
 )
+from ..model.bezier import BezierCurve, bezier_from_basis
 from ..model.colliders import Box, Capsule, ContactSettings, MeshCollider, Plane, Sphere
+from ..model.groom import (
+    KERATIN, Generate, Groom, RootSurface, generate, groom_rods, render_strands, strand_centerline, up_for,
+)
 from ..preview.options import PreviewOptions
 from ..solvers.arclength import ArcLengthSettings
 from ..solvers.dynamic import DynamicSettings
@@ -224,6 +228,13 @@ class _Builder:
                 )
         for key, r in data["rods"].items():
             self.rods[key] = self.rod(key, r, materials)
+        grooms, groom_clamps = [], []
+        for key, g in data["grooms"].items():
+            groom, clamps = self.groom(key, g, materials)
+            grooms.append(groom)
+            groom_clamps += clamps
+        if not self.rods:
+            self.fail(("rods",), "a scene needs at least one rod ([rods.NAME]) or groom ([grooms.NAME])")
         constraints = [self.constraint(c, ("constraints", i)) for i, c in enumerate(data["constraints"])]
         loads = [self.load(item, ("loads", i)) for i, item in enumerate(data["loads"])]
         damping = self.damping(data["damping"])
@@ -235,15 +246,15 @@ class _Builder:
                 contact = ContactSettings(c["friction"], c["thickness"], c["dhat"], c["stiffness"], c["segments"],
                                           c["slip_speed"])
         with self.at(()):
-            model = Model(tuple(self.rods.values()), tuple(constraints), tuple(loads),
-                          np.array(data["scene"]["gravity"]), name, damping, tuple(colliders), contact)
+            model = Model(tuple(self.rods.values()), tuple(constraints + groom_clamps), tuple(loads),
+                          np.array(data["scene"]["gravity"]), name, damping, tuple(colliders), contact, tuple(grooms))
         if model.has_contact:
             with self.at(("colliders",) if colliders else ("rods",)):
                 model.contact_system.check(model.mesh.rest_state, "rest")
-        if constraints:
-            with self.at(("constraints",)):
+        if constraints or groom_clamps:
+            with self.at(("constraints",) if constraints else ("grooms",)):
                 # moving supports may meet only later: check at t = 0 and at the motions' times
-                for t in _motion_times(constraints):
+                for t in _motion_times(constraints + groom_clamps):
                     reduction = reduce(model, 1.0, t)
                     if not np.all(np.isfinite(reduction.particular)):
                         raise ModelError("the constraints cannot be resolved (non-finite prescribed values"
@@ -304,6 +315,67 @@ class _Builder:
         with self.at(path):
             return Rod(key, centerline, section, material, r["elements"], r["twist_turns"], r["self_contact"],
                        r["contact_radius"])
+
+    def groom(self, key: str, g: dict, materials: dict[str, Material]) -> tuple[Groom, list[Clamp]]:
+        """A groom's strands as rods (added to self.rods) and their root clamps."""
+        path = ("grooms", key)
+        if g["material"] is not None and g["material"] not in materials:
+            self.fail(path + ("material",), f"unknown material {g['material']!r}{suggest(g['material'], materials)}")
+        material = KERATIN if g["material"] is None else materials[g["material"]]
+        root = g["root"]
+        with self.at(path + ("root",)):
+            if root["kind"] == "sphere":
+                vertices, faces = Sphere(center=root["center"], radius=root["radius"]).surface(1.0)
+            else:
+                file = Path(_folder(self.source)) / root["file"]
+                if not file.is_file():
+                    self.fail(path + ("root", "file"), f"no such mesh file: {str(file)!r}")
+                vertices, faces = MeshCollider.from_file(file, root["scale"], root["translation"],
+                                                         root["rotation"]).surface(1.0)
+        with self.at(path + ("motion",)):
+            surface = RootSurface(vertices, faces, _motion(g["motion"]))
+        if g["generate"] is not None:
+            with self.at(path + ("generate",)):
+                strands = generate(surface, Generate(**g["generate"]), points_per_strand=4 * g["elements"] + 1)
+            widths = g["width"]
+        else:
+            strands, widths = self.groom_curves(g["curves"], g["width"], path + ("curves",))
+        names = [f"{key}_{i:04d}" for i in range(len(strands))]
+        taken = [n for n in names if n in self.rods]
+        if taken:
+            self.fail(path, f"its strands are named {names[0]} ... {names[-1]}, but rod {taken[0]!r} exists")
+        with self.at(path):
+            rods, clamps, widths = groom_rods(key, strands, widths, surface, g["elements"], material)
+            render = None
+            if g["render"] is not None:
+                roots = np.array([r.centerline.evaluate(np.zeros(1)).positions[0] for r in rods])
+                render = render_strands(surface, roots, g["render"]["count"], g["render"]["seed"])
+        self.rods.update((r.name, r) for r in rods)
+        return Groom(key, tuple(names), widths, surface, render), clamps
+
+    def groom_curves(self, c: dict, width: float, path: KeyPath) -> tuple[list, np.ndarray]:
+        """The strands of a BasisCurves prim as centerlines (cubic curves exactly, as Bezier chains;
+        linear ones as the smooth curve through their points) and their widths (each curve's mean
+        width, or `width` where the prim has none)."""
+        from ..usd import read_curves
+
+        file = Path(_folder(self.source)) / c["file"]
+        try:
+            curves, widths = read_curves(file, c["prim"], c["time"])
+        except UsdError as exc:
+            self.fail(path + (exc.field if exc.field in ("file", "prim", "time") else "prim",), str(exc))
+        strands = []
+        for i, curve in enumerate(curves):
+            with self.at(path + ("prim",)):
+                if curve.periodic:
+                    raise ModelError(f"curve {i} is periodic; a strand has a root and a tip")
+                if curve.kind == "linear":
+                    strands.append(strand_centerline(curve.points, i))
+                else:
+                    control = bezier_from_basis(curve.points, curve.kind, False)
+                    strands.append(BezierCurve(control, up_for(control)))
+        sizes = np.array([width if w is None else float(np.mean(w)) for w in widths])
+        return strands, sizes
 
     def usd_centerline(self, c: dict, path: KeyPath):
         """A centerline read from a BasisCurves prim; a file name is relative to the scene's folder."""
@@ -366,8 +438,7 @@ class _Builder:
                 self.fail(path + ("kind",), "a spin turns the held frame about the held point, which a pin "
                                             "does not hold (the point would not move); use a clamp")
             with self.at(path):
-                return Spin(np.array(m["axis"]), m["omega0"] or 0.0, m["alpha"] or 0.0,
-                            _array(m["times"]), _array(m["omega"]))
+                return _motion(m)
         if pin and m["rotations"] is not None:
             self.fail(path + ("rotations",), "a pin holds only the point, not the section's orientation; "
                                              "give positions only, or use a clamp")
@@ -375,8 +446,7 @@ class _Builder:
             self.fail(path[:-1] + ("position",), "give position or motion positions, not both "
                                                  "(the keyframes place the held point)")
         with self.at(path):
-            return Keyframes(_array(m["times"]), _array(m["positions"]), _array(m["rotations"]),
-                             m["interpolation"])
+            return _motion(m)
 
     def constraint(self, c: dict, path: KeyPath):
         kind = c["kind"]
@@ -413,6 +483,15 @@ class _Builder:
         if kind == "point_moment":
             return PointMoment(item["rod"], item["at"], np.array(item["moment"]), item["follower"])
         raise AssertionError(f"no builder for load kind {kind!r}")
+
+
+def _motion(m: dict | None) -> Spin | Keyframes | None:
+    """A checked `motion` table as a Spin or Keyframes (None for none)."""
+    if m is None:
+        return None
+    if m["kind"] == "spin":
+        return Spin(np.array(m["axis"]), m["omega0"] or 0.0, m["alpha"] or 0.0, _array(m["times"]), _array(m["omega"]))
+    return Keyframes(_array(m["times"]), _array(m["positions"]), _array(m["rotations"]), m["interpolation"])
 
 
 def _array(value) -> np.ndarray | None:

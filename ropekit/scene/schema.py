@@ -1067,10 +1067,59 @@ CONTACT = Table((
           "fast; smaller is stiffer and slower to solve."),
 ), doc="How contact is resolved. With `[contact]` present, different rods also contact each other.")
 
+GROOM_CURVES = Table((
+    Field("file", String(), unit="", doc="A USD file, relative to the scene file's folder."),
+    Field("prim", String(), unit="", doc="Path of a BasisCurves prim with one curve per strand, root first."),
+    Field("time", FINITE, None, "", "Time code to read (default: the earliest time sample, or the default value)."),
+), doc="Strands from a BasisCurves prim (any basis; widths per vertex, per curve or constant).")
+
+GROOM_GENERATE = Table((
+    Field("count", Integer(1, 100_000), unit="", doc="Number of strands, rooted uniformly by area."),
+    Field("length", POSITIVE, unit="m", doc="Mean strand length."),
+    Field("length_spread", Number(0.0, 0.99), 0.0, "-", "Lengths spread uniformly over length (1 +- spread)."),
+    Field("curl_radius", NON_NEGATIVE, 0.0, "m", "Radius of each strand's helical curl about the normal."),
+    Field("curl_turns", NON_NEGATIVE, 0.0, "-", "Turns of the curl along a strand (0: straight)."),
+    Field("seed", Integer(0), 0, "", "Seed of the roots, lengths and curl phases."),
+), doc="Strands grown along the root surface's normal.")
+
+GROOM_ROOT = Tagged("kind", {
+    "sphere": Table((
+        Field("center", Vector(), unit="m", doc="Centre."),
+        Field("radius", POSITIVE, unit="m", doc="Radius."),
+    ), doc="A sphere (a head), as an icosphere of 1280 triangles."),
+    "mesh": Table((
+        Field("file", String(), unit="", doc="OBJ, STL or PLY file (relative to the scene file)."),
+        Field("scale", POSITIVE, 1.0, "-", "Uniform scale, applied first."),
+        Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
+        Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
+    ), doc="A triangle surface read with trimesh."),
+}, doc="The surface the strands are rooted on, picked by `kind`.")
+
+GROOM_RENDER = Table((
+    Field("count", Integer(1, 10_000_000), unit="", doc="Number of render strands."),
+    Field("seed", Integer(0), 1, "", "Seed of their roots."),
+), doc="Render strands, each following a barycentric blend of its three nearest simulated strands.")
+
+GROOM = Table((
+    Field("curves", GROOM_CURVES, None, "", "Strands read from USD (give `curves` or `generate`)."),
+    Field("generate", GROOM_GENERATE, None, "", "Strands grown on the root surface."),
+    Field("root", GROOM_ROOT, unit="", doc="The root surface; each strand is clamped at its root to it."),
+    Field("motion", MOTION, None, "",
+          "Rigid motion of the root surface (dynamics): a spin about an axis through the surface's centroid, "
+          "or keyframes whose positions move the centroid and whose rotations turn the surface about it."),
+    Field("elements", Integer(1, 1000), 8, "", "Elements per strand."),
+    Field("material", String(name=True), None, "",
+          "A name from `[materials]` (default: keratin, E = 3 GPa, nu = 0.35, 1300 kg/m^3)."),
+    Field("width", POSITIVE, 80e-6, "m", "Strand diameter where the curves carry no widths, and of generated strands."),
+    Field("render", GROOM_RENDER, None, "", "Render strands interpolated from the simulated ones (levels of detail)."),
+), doc="A groom: many strands rooted on a surface, baked as one BasisCurves prim.",
+    rules=(exactly_one("curves", "generate"),))
+
 SCENE = Table((
     Field("scene", SCENE_TABLE, {}, "", "`[scene]`: name and gravity."),
-    Field("materials", NamedTables(MATERIAL), unit="", doc="`[materials.NAME]`: materials by name."),
-    Field("rods", NamedTables(ROD), unit="", doc="`[rods.NAME]`: rods by name."),
+    Field("materials", NamedTables(MATERIAL, minimum=0), {}, "", "`[materials.NAME]`: materials by name."),
+    Field("rods", NamedTables(ROD, minimum=0), {}, "", "`[rods.NAME]`: rods by name (a scene needs rods or grooms)."),
+    Field("grooms", NamedTables(GROOM, minimum=0), {}, "", "`[grooms.NAME]`: grooms of hair strands by name."),
     Field("constraints", ArrayOf(CONSTRAINT), [], "", "`[[constraints]]`: how the rods are held."),
     Field("loads", ArrayOf(LOAD), [], "", "`[[loads]]`: forces and moments."),
     Field("damping", DAMPING, None, "", "`[damping]`: Rayleigh damping for dynamics (default: none)."),
@@ -1079,7 +1128,7 @@ SCENE = Table((
           "self-contacting rods only)."),
     Field("analysis", ANALYSIS, {}, "", "`[analysis]`: what to compute (default: static)."),
     Field("output", OUTPUT, {}, "", "`[output]`: where results go."),
-), doc="Only `[materials]` and `[rods]` are required.")
+), doc="A scene needs `[rods]` (with their `[materials]`) or `[grooms]`.")
 
 
 # ----------------------------------------------------------------------------- documentation
@@ -1170,6 +1219,11 @@ def reference_markdown() -> str:
     lines += _table_md("### `[damping]`", DAMPING)
     lines += _tagged_md("### `[[colliders]]`", COLLIDER, "####")
     lines += _table_md("### `[contact]`", CONTACT)
+    lines += _table_md("### `[grooms.NAME]`", GROOM)
+    lines += _table_md("#### `curves` (of a groom)", GROOM_CURVES)
+    lines += _table_md("#### `generate` (of a groom)", GROOM_GENERATE)
+    lines += _tagged_md("#### `root` (of a groom)", GROOM_ROOT, "#####")
+    lines += _table_md("#### `render` (of a groom)", GROOM_RENDER)
     lines += _tagged_md("### `[analysis]`", ANALYSIS, "####")
     lines += _table_md("### `[output]`", OUTPUT)
     lines += _table_md("#### `probes` (items of)", PROBE)
