@@ -20,10 +20,11 @@ from ropekit.scene import scene_from_dict
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
 
-SHORTENED = {"rotor_spinup": 0.5, "demo": 0.5}
+SHORTENED = {"rotor_spinup": 0.5, "demo": 0.5, "groom_head": 1 / 24}
 """Duration [s] of the copy that the test runs, for scenes whose full run takes too long here
 (the 4 s spin-up takes about 30 s of compute, the demo about a minute with its bake and preview;
-the copy renders no preview: tests/examples/test_demo.py covers it)."""
+the copy renders no preview: tests/examples/test_demo.py covers it; the groom's 200 strands take
+minutes for the whole second: the copy runs the first frame of 50 of them)."""
 
 
 def _tip(summary: dict, at="end") -> np.ndarray:
@@ -144,7 +145,17 @@ def _demo(summary, result):
     assert max(summary["contact"]["pairs"]) == 0  # no contact yet
 
 
+def _groom(summary, result):
+    # every strand's root stays on the head (an icosphere within 0.5% of the 0.1 m sphere, centre
+    # at z = 1.6 m) while the head starts to turn: 50 strands, none left behind
+    roots = np.array([result[f"hair_{i:04d}/positions"][:, 0] for i in range(50)])  # (strands, frames, 3)
+    distance = np.linalg.norm(roots - [0.0, 0.0, 1.6], axis=2)
+    assert np.all((distance > 0.995 * 0.1) & (distance < 0.1 + 1e-9))
+    assert np.ptp(roots[..., 0], axis=1).max() > 1e-5  # the head did turn
+
+
 CHECKS = {
+    "groom_head": _groom,
     "cantilever_tip_load": _cantilever,
     "blade_gravity": _blade,
     "rollup": _rollup,
@@ -177,6 +188,8 @@ def test_scene_runs(scene, tmp_path):
         proc = _cli("check", str(scene), cwd=tmp_path)  # the full scene through the command line
         assert proc.returncode == 0, proc.stderr
         doc["analysis"]["duration"] = SHORTENED[scene.stem]
+        if scene.stem == "groom_head":  # and a quarter of the strands
+            doc["grooms"]["hair"]["generate"]["count"] = 50
         doc.setdefault("output", {})["preview"] = False
         run_scene(scene_from_dict(doc, source=str(scene)), out)
     else:

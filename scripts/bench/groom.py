@@ -1,0 +1,80 @@
+"""Groom benchmark: N keratin strands x 12 elements (10 cm, 100 micrometres, slightly curly) on a
+head turning about its vertical axis, under gravity, at 24 frames per second, generalized-alpha
+with fixed steps of 1/240 s (10 per frame).
+
+Prints one JSON object per strand count: wall time, steps, Newton iterations, strands x steps
+per second, and the cost per strand-step; then a summary with the growth of the cost from the
+smallest to the largest count (1.0 is linear) and the issue's goal (1,000 strands for 2 s in
+under 60 s on 2 cores), extrapolated linearly from the largest count run.
+
+    python scripts/bench/groom.py [--strands 10 30 100] [--duration 0.25]
+
+The issue's own counts (100, 1,000, 10,000 strands for 2 s) take far longer than a benchmark
+run should today; the defaults measure the trend on a shorter run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import time
+
+from ropekit.scene import scene_from_dict
+from ropekit.solvers.dynamic import solve_dynamic
+
+GOAL_SECONDS, GOAL_STRANDS, GOAL_DURATION = 60.0, 1000, 2.0
+
+
+def groom_scene(strands: int, duration: float):
+    return scene_from_dict({
+        "scene": {"name": "groom_bench", "gravity": [0, 0, -9.81]},
+        "grooms": {"hair": {
+            "root": {"kind": "sphere", "center": [0, 0, 0], "radius": 0.1},
+            "generate": {"count": strands, "length": 0.1, "length_spread": 0.2, "curl_radius": 0.003,
+                         "curl_turns": 1.0, "seed": 1},
+            "elements": 12, "width": 1e-4,
+            "motion": {"kind": "spin", "axis": [0, 0, 1], "times": [0, 0.5, 1.0, 2.0], "omega": [0, 3, 0, 0]},
+        }},
+        "damping": {"alpha": 4.0},
+        "analysis": {"kind": "dynamic", "duration": duration, "fps": 24, "integrator": "generalized_alpha",
+                     "rho_inf": 0.5, "adaptive": False, "dt": 1 / 240},
+        "output": {"mcap": False},
+    })
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--strands", type=int, nargs="+", default=[10, 30, 100])
+    parser.add_argument("--duration", type=float, default=0.25, help="simulated seconds")
+    args = parser.parse_args()
+    rows = []
+    for n in args.strands:
+        scene = groom_scene(n, args.duration)
+        start = time.perf_counter()
+        result = solve_dynamic(scene.model, scene.analysis.settings)
+        wall = time.perf_counter() - start
+        steps = len(result.steps)
+        row = {"strands": n, "elements": 12 * n, "simulated_seconds": args.duration, "wall_seconds": round(wall, 3),
+               "steps": steps, "iterations": int(sum(s["iterations"] for s in result.steps)),
+               "strand_steps_per_second": round(n * steps / wall, 1),
+               "seconds_per_strand_step": wall / (n * steps)}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    small, large = rows[0], rows[-1]
+    growth = (math.log(large["wall_seconds"] / small["wall_seconds"]) / math.log(large["strands"] / small["strands"])
+              if len(rows) > 1 else None)
+    per_strand_second = large["wall_seconds"] / (large["strands"] * args.duration)
+    estimate = per_strand_second * GOAL_STRANDS * GOAL_DURATION
+    print(json.dumps({
+        "summary": True, "machine": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+        "cost_exponent_in_strands": round(growth, 3) if growth is not None else None,
+        "estimated_wall_seconds_1000_strands_2s": round(estimate, 1), "goal_wall_seconds": GOAL_SECONDS,
+        "goal_met": estimate < GOAL_SECONDS,
+    }), flush=True)
+
+
+if __name__ == "__main__":
+    main()
