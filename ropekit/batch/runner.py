@@ -7,17 +7,18 @@ keep the index current.
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 import time
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..errors import ResultError, SceneError
+from ..errors import ResultError
 from ..result import load_run
-from ..scene.load import Scene, portable
+from ..run import SUMMARY_FILE
+from ..scene.load import Scene, portable, read_toml
 from ..trajectory import Trajectory
 from .executors import DaskCluster, LocalPool
 from .index import (
@@ -148,13 +149,7 @@ def _document(scene: Scene | dict | str | os.PathLike) -> dict:
     if isinstance(scene, dict):
         return portable(scene, os.getcwd())
     source = os.fspath(scene)
-    try:
-        with open(source, "rb") as fh:
-            return portable(tomllib.load(fh), os.path.dirname(os.path.abspath(source)))
-    except OSError as exc:
-        raise SceneError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SceneError(f"invalid TOML: {exc}", file=source) from None
+    return portable(read_toml(source), os.path.dirname(os.path.abspath(source)))
 
 
 def _results(result: BatchResult, keep: bool) -> list[JobResult]:
@@ -164,8 +159,15 @@ def _results(result: BatchResult, keep: bool) -> list[JobResult]:
         try:
             run = load_run(folder)
         except ResultError:
-            run = None  # failed before its first step: nothing to load
-        out.append(JobResult(row["id"], row["status"], row["message"], row["wall_seconds"],
-                             run.summary if run is not None else None,
+            run = None  # failed before its first step: no trajectory, perhaps a summary
+        summary = run.summary if run is not None else _summary(folder)
+        out.append(JobResult(row["id"], row["status"], row["message"], row["wall_seconds"], summary,
                              run.trajectory if run is not None else None, folder if keep else None))
     return out
+
+
+def _summary(folder: Path) -> dict | None:
+    try:
+        return json.loads((folder / SUMMARY_FILE).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None

@@ -43,8 +43,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import SceneError
-from ..scene.load import portable, scene_from_dict
-from ..scene.schema import KeyPath, NAME_PATTERN, describe, format_path, suggest
+from ..scene.load import portable, read_toml, scene_from_dict
+from ..scene.schema import NAME_PATTERN, KeyPath, describe, format_path, suggest
 from .keys import assign, locate, parse_key
 
 DISTRIBUTIONS = ("uniform", "log_uniform", "normal", "integers", "choice")
@@ -97,18 +97,7 @@ def make_job(index: int, document: dict, params: Mapping[str, Any] | None = None
 def load_batch(path: str | os.PathLike) -> Batch:
     """Read a batch file and expand it into its jobs; every problem raises one BatchError."""
     source = os.fspath(path)
-    try:
-        with open(source, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise BatchError("no such file", file=source) from None
-    except IsADirectoryError:
-        raise BatchError("is a folder, not a batch file", file=source) from None
-    except OSError as exc:
-        raise BatchError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise BatchError(f"invalid TOML: {exc}", file=source) from None
-    return batch_from_dict(data, source)
+    return batch_from_dict(read_toml(source, BatchError, "batch file"), source)
 
 
 def batch_from_dict(data: Mapping, source: str = "<batch>") -> Batch:

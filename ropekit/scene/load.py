@@ -88,20 +88,25 @@ class Scene:
 def load_scene(path: str | os.PathLike) -> Scene:
     """Read and check a scene file; every problem raises one SceneError naming the file."""
     source = os.fspath(path)
+    return scene_from_dict(read_toml(source), source=source)
+
+
+def read_toml(path: str | os.PathLike, error: type[SceneError] = SceneError, what: str = "scene file") -> dict:
+    """A TOML file's document; a missing, unreadable or malformed file raises `error` naming it."""
+    source = os.fspath(path)
     try:
         with open(source, "rb") as fh:
-            doc = tomllib.load(fh)
+            return tomllib.load(fh)
     except FileNotFoundError:
-        raise SceneError("no such file", file=source) from None
+        raise error("no such file", file=source) from None
     except IsADirectoryError:
-        raise SceneError("is a folder, not a scene file", file=source) from None
+        raise error(f"is a folder, not a {what}", file=source) from None
     except OSError as exc:
-        raise SceneError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
+        raise error(f"cannot read the file: {exc.strerror or exc}", file=source) from None
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"invalid TOML: {exc}", file=source) from None
+        raise error(f"invalid TOML: {exc}", file=source) from None
     except UnicodeDecodeError as exc:
-        raise SceneError(f"invalid TOML: not UTF-8 text (byte {exc.start})", file=source) from None
-    return scene_from_dict(doc, source=source)
+        raise error(f"invalid TOML: not UTF-8 text (byte {exc.start})", file=source) from None
 
 
 def scene_from_dict(doc: Any, source: str = "<dict>") -> Scene:

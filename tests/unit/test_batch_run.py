@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from cli_runner import ROOT, ropekit
 from scene_texts import cantilever_toml, swing_toml
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from cli_runner import assert_one_error_line, ropekit
 from scene_texts import cantilever_toml
 

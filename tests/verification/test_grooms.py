@@ -4,7 +4,6 @@ and written back to USD as one BasisCurves prim, and render strands blended from
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from ropekit.model import Model
 from ropekit.model.colliders import Sphere
