@@ -15,7 +15,7 @@ import numpy as np
 
 from ..bake.options import BakeOptions
 from ..bake.rods import bake_rods
-from ..bake.sampling import RodSamples, kinematic_view
+from ..bake.sampling import RodSamples, kinematic_view, sample_rod
 from ..bake.tube import TubeTopology, sweep
 
 FIELD_TITLES = {
@@ -45,11 +45,34 @@ class RodGeometry(NamedTuple):
 
 
 def rod_geometry(trajectory, samples: Sequence[int], per_element: int = 4, sides: int = 16) -> list[RodGeometry]:
-    """Every rod of `trajectory` sampled in the time samples `samples` (their distinct values)."""
+    """Every rod of `trajectory` but the strands of grooms, sampled in the time samples `samples`
+    (their distinct values)."""
     used = sorted({int(k) for k in samples})
     options = BakeOptions(samples=per_element, sides=sides, skin=False)
+    strands = {name for groom in trajectory.model.grooms for name in groom.rods}
     return [RodGeometry(rod.name, rod.samples, rod.tube, {k: i for i, k in enumerate(used)})
-            for rod in bake_rods(kinematic_view(trajectory), options, frames=used)]
+            for rod in bake_rods(kinematic_view(trajectory), options, frames=used) if rod.name not in strands]
+
+
+class GroomGeometry(NamedTuple):
+    """A groom as drawn: its strands' points (T, G, n, 3) and its root surface's vertices
+    (T, V, 3) in the rendered time samples (see `index`), and the surface's triangles."""
+
+    strands: np.ndarray
+    surface: np.ndarray
+    faces: np.ndarray
+    index: dict
+
+
+def groom_geometry(trajectory, samples: Sequence[int], per_element: int = 2) -> list[GroomGeometry]:
+    """Every groom of `trajectory` in the time samples `samples` (their distinct values)."""
+    used = sorted({int(k) for k in samples})
+    out = []
+    for groom in trajectory.model.grooms:
+        strands = np.stack([sample_rod(trajectory, name, per_element, used).positions for name in groom.rods], axis=1)
+        surface = np.stack([groom.surface.placed(groom.surface.vertices, float(trajectory.time[k])) for k in used])
+        out.append(GroomGeometry(strands, surface, groom.surface.faces, {k: i for i, k in enumerate(used)}))
+    return out
 
 
 def field_values(strains: np.ndarray, moments: np.ndarray, field: str) -> np.ndarray:

@@ -21,7 +21,7 @@ from ..bake.texture import png_bytes, stripe_image
 from ..errors import PreviewError
 from ..model.colliders import display_meshes
 from . import framing
-from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, ground_grid, rod_geometry
+from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, groom_geometry, ground_grid, rod_geometry
 from .options import PreviewOptions
 from .timeline import Timeline, timeline
 
@@ -82,8 +82,11 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
 
     plan = timeline(trajectory, options, run_fps)
     rods = rod_geometry(trajectory, plan.samples, options.samples, options.sides)
-    radius = max(float(np.max(r.samples.radius)) for r in rods)
-    box = framing.bounds(np.concatenate([r.samples.positions.reshape(-1, 3) for r in rods]), radius)
+    grooms = groom_geometry(trajectory, plan.samples)
+    radius = max([float(np.max(r.samples.radius)) for r in rods], default=0.0)
+    points = [r.samples.positions.reshape(-1, 3) for r in rods] + [g.strands.reshape(-1, 3) for g in grooms]
+    points += [g.surface.reshape(-1, 3) for g in grooms]
+    box = framing.bounds(np.concatenate(points), radius)
     views = cameras(options, box, len(plan.samples), plan.mode)
     field = None
     if options.color_by != "none":
@@ -98,6 +101,9 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
         for mesh in (colliders or {}).values():
             renderer.add_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
         tubes = [renderer.add_tube(r.tube, options.color, stripe, field) for r in rods]
+        # strands are thinner than a pixel: drawn as lines, with the root surface they grow on
+        hair = [(renderer.add_strands(g.strands.shape[1], g.strands.shape[2]),
+                 renderer.add_surface(g.surface[0], g.faces)) for g in grooms]
         shown = None
         for index, (sample, time, camera) in enumerate(zip(plan.samples, plan.times, views)):
             if sample != shown:  # a still, a turntable or a slowed-down run repeats samples
@@ -105,6 +111,10 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
                     points, normals = rod.tube_at(sample)
                     values = rod.field_at(options.color_by, sample) if field is not None else None
                     renderer.update_tube(tube, points, normals, values)
+                for groom, (lines, surface) in zip(grooms, hair):
+                    k = groom.index[int(sample)]
+                    renderer.update_points(lines, groom.strands[k].reshape(-1, 3))
+                    renderer.update_points(surface, groom.surface[k])
                 shown = sample
             renderer.set_camera(camera)
             yield Frame(index, int(sample), float(time), renderer.image(), camera)

@@ -27,6 +27,8 @@ SEQUENTIAL = np.array([[0.99, 0.96, 0.80], [0.99, 0.65, 0.25], [0.85, 0.20, 0.10
 
 GRID_COLOR = (0.62, 0.64, 0.68)
 COLLIDER_COLOR = (0.55, 0.58, 0.62)
+HAIR_COLOR = (0.35, 0.22, 0.12)
+SKIN_COLOR = (0.85, 0.72, 0.62)
 
 
 class Tube(NamedTuple):
@@ -133,6 +135,29 @@ class Renderer:
         """A static triangle mesh: vertices (V, 3) [m], triangles (F, 3) (a collider)."""
         mesh = self._pv.PolyData.from_regular_faces(np.asarray(vertices, dtype=float), np.asarray(triangles))
         self.plotter.add_mesh(mesh, color=tuple(color), smooth_shading=False, reset_camera=False)
+
+    def add_strands(self, count: int, points_per_strand: int, color=HAIR_COLOR, width_px: float = 1.5):
+        """`count` polylines of `points_per_strand` points each (a groom's strands), lit as lines
+        of `width_px` pixels; placed later by `update_points`. Returns the mesh."""
+        pv = self._pv
+        n = points_per_strand
+        cells = np.hstack([np.full((count, 1), n), np.arange(count * n).reshape(count, n)]).ravel()
+        mesh = pv.PolyData(np.zeros((count * n, 3)), lines=cells)
+        self.plotter.add_mesh(mesh, color=tuple(color), line_width=float(width_px * self.factor), ambient=0.4,
+                              reset_camera=False)
+        return mesh
+
+    def add_surface(self, vertices: np.ndarray, triangles: np.ndarray, color=SKIN_COLOR):
+        """A triangle mesh whose vertices move (a groom's root surface); placed by `update_points`."""
+        mesh = self._pv.PolyData.from_regular_faces(np.asarray(vertices, dtype=float), np.asarray(triangles))
+        self.plotter.add_mesh(mesh, color=tuple(color), smooth_shading=False, reset_camera=False)
+        return mesh
+
+    @staticmethod
+    def update_points(mesh, points: np.ndarray) -> None:
+        """New vertex positions (V, 3) for a mesh of add_strands or add_surface."""
+        mesh.points[:] = points
+        mesh.GetPoints().Modified()
 
     def set_camera(self, camera: Camera) -> None:
         cam = self.plotter.camera

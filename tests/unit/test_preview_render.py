@@ -344,3 +344,31 @@ def test_no_opengl_is_one_line_not_a_crash(swing, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ropekit: error: cannot render a preview on this machine")
     assert not (tmp_path / "p").exists()
+
+
+def test_a_groom_is_drawn_as_lines_on_its_head():
+    """A groom's strands, far thinner than a pixel, are drawn as hair-coloured lines on their
+    skin-coloured root surface: both colours are in the image, hair where strands project beyond
+    the head's outline."""
+    from ropekit.model.colliders import Sphere
+    from ropekit.model.groom import Generate, Groom, RootSurface, generate, groom_rods
+    from ropekit.preview.render import HAIR_COLOR, SKIN_COLOR
+
+    vertices, faces = Sphere(center=[0, 0, 0], radius=0.1).surface(1.0)
+    surface = RootSurface(vertices, faces)
+    strands = generate(surface, Generate(30, 0.08, seed=1), points_per_strand=9)
+    rods, clamps, widths = groom_rods("hair", strands, 1e-4, surface, 2)
+    model = rk.Model(rods, clamps, grooms=(Groom("hair", tuple(r.name for r in rods), widths, surface),))
+    result = rk.solve_static(model, rk.StaticSettings(load_steps=1))
+    frame = next(iter(render_frames(result, PreviewOptions(width=W, height=H, grid=False, anti_aliasing=False))))
+    image = frame.image.astype(float)
+
+    def near(color, tolerance=60.0):
+        return np.linalg.norm(image - 255 * np.asarray(color), axis=2) < tolerance
+
+    hair, skin = near(HAIR_COLOR), near(SKIN_COLOR, 90.0)
+    assert skin.sum() > 200 and hair.sum() > 30
+    rows, cols = np.nonzero(skin)
+    outside = hair.copy()
+    outside[rows.min():rows.max() + 1, cols.min():cols.max() + 1] = False
+    assert outside.sum() > 10  # strands stick out of the head
