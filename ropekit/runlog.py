@@ -61,10 +61,15 @@ SOLVER_SCHEMA = {
         "driver_work": {"type": "number", "description": "work of the moving supports over the step [J]"},
         "energy": {"type": "object", "description": "energies [J] of the state, on steps that end on an output frame",
                    "properties": {k: {"type": "number"} for k in ("kinetic", "strain", "gravity", "driver_work")}},
+        "contact": {"type": "object", "description": "contact in the state, on steps that end on an output frame "
+                                                     "of a run with contact",
+                    "properties": {"pairs": {"type": "number", "description": "active contact pairs"},
+                                   "min_gap": {"type": ["number", "null"],
+                                               "description": "smallest gap [m] (null: no pair near contact)"},
+                                   "force": {"type": "number", "description": "total contact force [N]"}}},
     },
 }
-"""The JSON schema of /solver. There is no contact yet, so no contact counts: a `contacts`
-field joins the schema with contact."""
+"""The JSON schema of /solver."""
 
 LINE_COLOR = (0.15, 0.15, 0.15, 1.0)
 TUBE_COLOR = (0.80, 0.55, 0.30, 1.0)
@@ -109,12 +114,22 @@ def solver_messages(trajectory, seconds: np.ndarray, records: Sequence[dict] = (
         return out
     energies = {key.split("/", 1)[1]: np.asarray(value) for key, value in trajectory.series.items()
                 if key.startswith("energy/")}
+    contact = {key.split("/", 1)[1]: np.asarray(value) for key, value in trajectory.series.items()
+               if key.startswith("contact/")}
     frame_times = np.asarray(trajectory.time, dtype=float)
 
     def energy(sample: int) -> dict:
         return {key: float(value[sample]) for key, value in energies.items() if sample < len(value)}
 
-    out = [(float(frame_times[0]), {"step": 0, "time": float(frame_times[0]), "iterations": 0, "energy": energy(0)})]
+    def frame_state(sample: int) -> dict:
+        """The frame's energies, and its contact where the run has contact (inf gaps as null)."""
+        out = {"energy": energy(sample)}
+        if contact:
+            out["contact"] = {key: (float(value[sample]) if np.isfinite(value[sample]) else None)
+                              for key, value in contact.items() if sample < len(value)}
+        return out
+
+    out = [(float(frame_times[0]), {"step": 0, "time": float(frame_times[0]), "iterations": 0, **frame_state(0)})]
     times = np.array([float(s["time"]) for s in steps])
     # the step that ends on each output frame (its time is the frame's up to round-off)
     at = np.searchsorted(times, frame_times - 1e-9 * np.maximum(1.0, np.abs(frame_times)))
@@ -126,7 +141,7 @@ def solver_messages(trajectory, seconds: np.ndarray, records: Sequence[dict] = (
         if i < len(records):
             message.update(records[i])
         if i in lands:
-            message["energy"] = energy(lands[i])
+            message.update(frame_state(lands[i]))
         out.append((float(step["time"]), message))
     return out
 

@@ -147,7 +147,7 @@ def test_solver_steps_are_the_run_statistics(swing):
         assert step["iterations"] == columns["iterations"][k] == len(step["residuals"]) - 1
         assert step["residuals"][-1] == step["residual"] == columns["residual"][k]
         assert step["failed_steps"] >= 0 and step["reanchored"] >= 0
-        assert "contacts" not in step  # no contact yet
+        assert "contact" not in step  # the swing has no contact
     with_energy = [s for s in solver if "energy" in s]
     assert [s["time"] for s in with_energy] == pytest.approx(result["time"].tolist(), abs=1e-12)
     for key in ("kinetic", "strain", "gravity", "driver_work"):
@@ -251,3 +251,44 @@ def test_a_trajectory_without_recorded_steps(tmp_path):
     assert len(steps) == len(trajectory.steps) + 1 and "residuals" not in steps[1]
     assert [s["iterations"] for s in steps[1:]] == [s["iterations"] for s in trajectory.steps]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["api.mcap"]  # no temporary file
+
+
+DROP = """
+[scene]
+name = "drop"
+gravity = [0, 0, -9.81]
+
+[materials.rubber]
+youngs_modulus = 5e6
+poisson_ratio = 0.45
+density = 1200
+
+[rods.rope]
+material = "rubber"
+elements = 4
+section = { shape = "circle", diameter = 0.01 }
+centerline = { kind = "line", start = [0, 0, 0.0075], end = [0.2, 0, 0.0075], up = [0, 1, 0] }
+
+[[colliders]]
+kind = "plane"
+
+[analysis]
+kind = "dynamic"
+duration = 0.1
+fps = 20
+integrator = "generalized_alpha"
+rho_inf = 0.0
+"""
+
+
+def test_contact_of_every_frame_is_in_the_log(tmp_path):
+    """A rope dropped 2.5 mm onto a floor: the /solver messages of the output frames carry the
+    frame's contact pairs, smallest gap and contact force, equal to result.npz's contact series."""
+    out = run(tmp_path, DROP)
+    result = np.load(out / "result.npz")
+    framed = [m for _, _, m in messages(out, "/solver") if "energy" in m]
+    assert len(framed) == len(result["time"]) and all("contact" in m for m in framed)
+    for key in ("pairs", "min_gap", "force"):
+        logged = [np.inf if m["contact"][key] is None else m["contact"][key] for m in framed]
+        assert logged == result[f"contact/{key}"].tolist()
+    assert framed[-1]["contact"]["pairs"] > 0 and framed[-1]["contact"]["force"] > 0  # it landed
