@@ -435,22 +435,10 @@ def read_curves(file: str | os.PathLike, prim: str, time: float | None = None) -
     """Every curve of a BasisCurves prim (see read_curve) and each curve's widths [m]: an array
     per curve (one width per vertex, or one for the curve), or None when the prim has none."""
     _require_pxr()
-    from pxr import Sdf, Tf, Usd, UsdGeom
+    from pxr import Usd, UsdGeom
 
-    file = os.fspath(file)
-    if not os.path.isfile(file):
-        raise UsdError(f"no such file {file!r}", field="file")
-    try:
-        stage = Usd.Stage.Open(file, Usd.Stage.LoadAll)
-    except Tf.ErrorException as exc:
-        raise UsdError(f"cannot open {file!r} as USD: {_first_line(exc)}", field="file") from None
-    if stage is None:
-        raise UsdError(f"cannot open {file!r} as USD", field="file")
-    if not Sdf.Path.IsValidPathString(prim) or not Sdf.Path(prim).IsAbsolutePath():
-        raise UsdError(f"{prim!r} is not an absolute prim path such as '/World/rope/curve'", field="prim")
-    p = stage.GetPrimAtPath(prim)
-    if not p:
-        raise UsdError(f"no prim {prim!r} in {file}", field="prim")
+    stage = _open(file)
+    p = _prim(stage, file, prim)
     if not p.IsA(UsdGeom.BasisCurves):
         raise UsdError(f"prim {prim!r} in {file} is a {p.GetTypeName() or 'typeless prim'}, not a BasisCurves",
                        field="prim")
@@ -499,6 +487,79 @@ def _curve_widths(curves, code, counts: np.ndarray, space: Space, scale: float) 
         starts = np.concatenate([[0], np.cumsum(counts)])
         return [w[a:b] for a, b in zip(starts[:-1], starts[1:])]
     return [np.array([np.mean(w)]) for _ in counts]  # varying on cubic curves: one width per curve suffices
+
+
+class MeshAnimation(NamedTuple):
+    """A Mesh prim's points over time, in metres with Z up (the prim's transform applied), and
+    its faces as triangles (polygons fanned)."""
+
+    times: np.ndarray  # (T,) [s]: the points' time samples over the stage's timeCodesPerSecond
+    vertices: np.ndarray  # (T, V, 3) [m]
+    faces: np.ndarray  # (F, 3)
+
+
+def read_mesh(file: str | os.PathLike, prim: str) -> MeshAnimation:
+    """The Mesh prim at `prim` in `file`: every time sample of its points (a point cache, or one
+    static sample), each with the prim's transform at that time."""
+    _require_pxr()
+    from pxr import Usd, UsdGeom
+
+    stage = _open(file)
+    p = _prim(stage, file, prim)
+    if not p.IsA(UsdGeom.Mesh):
+        raise UsdError(f"prim {prim!r} in {file} is a {p.GetTypeName() or 'typeless prim'}, not a Mesh", field="prim")
+    mesh = UsdGeom.Mesh(p)
+    points = mesh.GetPointsAttr()
+    codes = list(points.GetTimeSamples()) or [Usd.TimeCode.Default()]
+    counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get(), dtype=int)
+    indices = np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=int)
+    if counts.size == 0 or np.any(counts < 3) or counts.sum() != indices.size:
+        raise UsdError(f"prim {prim!r} in {file}: its faces are not polygons of 3 or more vertices", field="prim")
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    faces = np.array([[indices[a], indices[a + k], indices[a + k + 1]] for a, n in zip(starts, counts)
+                      for k in range(1, n - 1)])
+    space = Space("Y" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y else "Z",
+                  float(UsdGeom.GetStageMetersPerUnit(stage)))
+    frames = []
+    for code in codes:
+        code = Usd.TimeCode(code) if not isinstance(code, Usd.TimeCode) else code
+        pts = np.asarray(points.Get(code), dtype=float)
+        world = np.array(mesh.ComputeLocalToWorldTransform(code), dtype=float)
+        frames.append(space.to_ropekit(pts @ world[:3, :3] + world[3, :3]))
+    vertices = np.stack(frames)
+    if vertices.shape[1] == 0 or faces.max() >= vertices.shape[1] or not np.all(np.isfinite(vertices)):
+        raise UsdError(f"prim {prim!r} in {file}: its points are missing, non-finite or fewer than its faces use",
+                       field="prim")
+    per_second = stage.GetTimeCodesPerSecond() or 24.0
+    times = np.array([0.0 if c.IsDefault() else c.GetValue() / per_second
+                      for c in (Usd.TimeCode(c) if not isinstance(c, Usd.TimeCode) else c for c in codes)])
+    return MeshAnimation(times, vertices, faces)
+
+
+def _open(file: str | os.PathLike):
+    from pxr import Tf, Usd
+
+    file = os.fspath(file)
+    if not os.path.isfile(file):
+        raise UsdError(f"no such file {file!r}", field="file")
+    try:
+        stage = Usd.Stage.Open(file, Usd.Stage.LoadAll)
+    except Tf.ErrorException as exc:
+        raise UsdError(f"cannot open {file!r} as USD: {_first_line(exc)}", field="file") from None
+    if stage is None:
+        raise UsdError(f"cannot open {file!r} as USD", field="file")
+    return stage
+
+
+def _prim(stage, file, prim: str):
+    from pxr import Sdf
+
+    if not Sdf.Path.IsValidPathString(prim) or not Sdf.Path(prim).IsAbsolutePath():
+        raise UsdError(f"{prim!r} is not an absolute prim path such as '/World/rope/curve'", field="prim")
+    p = stage.GetPrimAtPath(prim)
+    if not p:
+        raise UsdError(f"no prim {prim!r} in {file}", field="prim")
+    return p
 
 
 def _first_line(exc: Exception) -> str:

@@ -43,7 +43,7 @@ def bake_grooms(model, baked: list[BakedRod], times: np.ndarray,
         used.update(groom.rods)
         points = np.stack([bezier_points(r.samples) if curves == "bezier" else r.samples.positions
                            for r in strands], axis=1)  # (T, G, n, 3)
-        surface = np.stack([groom.surface.placed(groom.surface.vertices, float(t)) for t in times])
+        surface = np.stack([groom.surface.vertices_at(float(t)) for t in times])
         grooms.append(BakedGroom(groom.name, points, groom.widths, _render(groom, points, times),
                                  None if groom.render is None else _render_widths(groom), surface,
                                  groom.surface.faces))

@@ -37,14 +37,29 @@ DEFAULT_WIDTH = 80e-6
 @dataclass(frozen=True, eq=False)
 class RootSurface:
     """The surface strands grow from: a triangle mesh at rest (vertices (n, 3) [m], faces (m, 3))
-    and an optional rigid motion about `origin` (default: the vertices' centroid)."""
+    that either moves rigidly (`motion` about `origin`, default the vertices' centroid) or
+    deforms (`animation`: times (T,) [s] and vertices (T, n, 3), a point cache, linear between
+    its samples; `vertices` is its first)."""
 
     vertices: np.ndarray
     faces: np.ndarray
     motion: Spin | Keyframes | None = None
     origin: np.ndarray | None = None
+    animation: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
+        if self.animation is not None:
+            if self.motion is not None:
+                raise ModelError("a point-cached root surface moves by its cache: give it no motion")
+            times, frames = (np.asarray(a, dtype=float) for a in self.animation)
+            if (times.ndim != 1 or len(times) < 2 or np.any(np.diff(times) <= 0) or frames.ndim != 3
+                    or frames.shape[0] != len(times) or frames.shape[2] != 3 or not np.all(np.isfinite(frames))):
+                raise ModelError("a root surface's point cache needs increasing times and finite vertices per time")
+            object.__setattr__(self, "animation", (times, frames))
+            object.__setattr__(self, "vertices", frames[0])
+        self._check()
+
+    def _check(self) -> None:
         v = np.asarray(self.vertices, dtype=float)
         f = np.asarray(self.faces, dtype=np.int64)
         if v.ndim != 2 or v.shape[1] != 3 or len(v) < 3 or not np.all(np.isfinite(v)):
@@ -64,16 +79,71 @@ class RootSurface:
 
         return trimesh.Trimesh(self.vertices, self.faces, process=False)
 
-    def riding(self) -> Riding | None:
-        """The motion of a point fixed to the surface (None when the surface does not move)."""
-        return None if self.motion is None else Riding(self.motion, self.origin)
+    def root_motions(self, roots: np.ndarray) -> list:
+        """The motion of each rest point of `roots` (k, 3) fixed to the surface, for its clamp:
+        None (a still surface), one shared Riding (a rigid motion), or per point the Keyframes
+        of its triangle (position by barycentric weights, rotation of the triangle's frame) at
+        the point cache's times."""
+        if self.animation is None:
+            riding = None if self.motion is None else Riding(self.motion, self.origin)
+            return [riding] * len(roots)
+        times, frames = self.animation
+        faces, bary = self._attachment(np.asarray(roots, dtype=float))
+        corners = frames[:, self.faces[faces]]  # (T, k, 3, 3)
+        positions = np.einsum("kj,tkjc->tkc", bary, corners)
+        axes = _triangle_frames(corners)  # (T, k, 3, 3) rows
+        turns = np.einsum("tkji,kjl->tkil", axes, axes[0])  # F_t^T F_0: rest vectors to time t
+        from scipy.spatial.transform import Rotation
+
+        motions = []
+        for i in range(len(roots)):
+            wxyz = Rotation.from_matrix(turns[:, i]).as_quat()[:, [3, 0, 1, 2]]
+            motions.append(Keyframes(times, positions[:, i], wxyz))
+        return motions
+
+    def vertices_at(self, t: float) -> np.ndarray:
+        """The surface's vertices (n, 3) at t [s]."""
+        return self.placed(self.vertices, t) if self.animation is None else self._cache_at(t)
 
     def placed(self, points: np.ndarray, t: float) -> np.ndarray:
         """Rest `points` (k, 3) fixed to the surface, where the surface has carried them at t [s]."""
         points = np.asarray(points, dtype=float)
+        if self.animation is not None:
+            faces, bary = self._attachment(points)
+            return np.einsum("kj,kjc->kc", bary, self._cache_at(t)[self.faces[faces]])
         if self.motion is None:
             return points
         return self.motion.position(t, self.origin) + (points - self.origin) @ self.motion.matrix(t).T
+
+    def _cache_at(self, t: float) -> np.ndarray:
+        times, frames = self.animation
+        t = float(np.clip(t, times[0], times[-1]))
+        k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
+        u = (t - times[k]) / (times[k + 1] - times[k])
+        return (1.0 - u) * frames[k] + u * frames[k + 1]
+
+    def _attachment(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Triangles and barycentric weights of rest points on the surface, kept per point set
+        (a bake asks for the same roots every frame)."""
+        import trimesh
+
+        key = points.tobytes()
+        cache = self.__dict__.setdefault("_attachments", {})
+        if key not in cache:
+            closest, faces, _ = attach(self, points)
+            bary = trimesh.triangles.points_to_barycentric(self.vertices[self.faces[faces]], closest)
+            cache[key] = (faces, bary)
+        return cache[key]
+
+
+def _triangle_frames(corners: np.ndarray) -> np.ndarray:
+    """Orthonormal frames (..., 3, 3), rows (first edge, normal x edge, normal), of triangles
+    with corners (..., 3, 3)."""
+    e1 = corners[..., 1, :] - corners[..., 0, :]
+    n = np.cross(e1, corners[..., 2, :] - corners[..., 0, :])
+    e1 = e1 / np.linalg.norm(e1, axis=-1, keepdims=True)
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.stack([e1, np.cross(n, e1), n], axis=-2)
 
 
 def attach(surface: RootSurface, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -200,12 +270,13 @@ def groom_rods(name: str, strands: list[np.ndarray | Centerline], widths, surfac
     widths = np.broadcast_to(np.asarray(widths, dtype=float), (len(strands),)).copy()
     if not np.all(np.isfinite(widths)) or np.any(widths <= 0):
         raise ModelError("strand widths must be positive")
-    riding = surface.riding()
+    centerlines = [strand_centerline(strand, i) for i, strand in enumerate(strands)]
+    roots = np.array([c.evaluate(np.zeros(1)).positions[0] for c in centerlines])
     rods, clamps = [], []
-    for i, (strand, width) in enumerate(zip(strands, widths)):
+    for i, (centerline, width, motion) in enumerate(zip(centerlines, widths, surface.root_motions(roots))):
         rod_name = f"{name}_{i:04d}"
-        rods.append(Rod(rod_name, strand_centerline(strand, i), circle(float(width)), material, elements))
-        clamps.append(Clamp(rod_name, "start", motion=riding))
+        rods.append(Rod(rod_name, centerline, circle(float(width)), material, elements))
+        clamps.append(Clamp(rod_name, "start", motion=motion))
     return rods, clamps, widths
 
 

@@ -70,7 +70,7 @@ def groom_geometry(trajectory, samples: Sequence[int], per_element: int = 2) -> 
     out = []
     for groom in trajectory.model.grooms:
         strands = np.stack([sample_rod(trajectory, name, per_element, used).positions for name in groom.rods], axis=1)
-        surface = np.stack([groom.surface.placed(groom.surface.vertices, float(trajectory.time[k])) for k in used])
+        surface = np.stack([groom.surface.vertices_at(float(trajectory.time[k])) for k in used])
         out.append(GroomGeometry(strands, surface, groom.surface.faces, {k: i for i, k in enumerate(used)}))
     return out
 

@@ -328,9 +328,22 @@ class _Builder:
             self.fail(path + ("material",), f"unknown material {g['material']!r}{suggest(g['material'], materials)}")
         material = KERATIN if g["material"] is None else materials[g["material"]]
         root = g["root"]
+        animation = None
         with self.at(path + ("root",)):
             if root["kind"] == "sphere":
                 vertices, faces = Sphere(center=root["center"], radius=root["radius"]).surface(1.0)
+            elif root["kind"] == "usd":
+                from ..usd import read_mesh
+
+                try:
+                    cache = read_mesh(Path(_folder(self.source)) / root["file"], root["prim"])
+                except UsdError as exc:
+                    self.fail(path + ("root", exc.field if exc.field in ("file", "prim") else "prim"), str(exc))
+                if g["motion"] is not None and len(cache.times) > 1:
+                    self.fail(path + ("motion",), "the root mesh is a point cache and moves by itself: "
+                                                  "give no motion")
+                vertices, faces = cache.vertices[0], cache.faces
+                animation = (cache.times, cache.vertices) if len(cache.times) > 1 else None
             else:
                 file = Path(_folder(self.source)) / root["file"]
                 if not file.is_file():
@@ -338,7 +351,7 @@ class _Builder:
                 vertices, faces = MeshCollider.from_file(file, root["scale"], root["translation"],
                                                          root["rotation"]).surface(1.0)
         with self.at(path + ("motion",)):
-            surface = RootSurface(vertices, faces, _motion(g["motion"]))
+            surface = RootSurface(vertices, faces, _motion(g["motion"]), animation=animation)
         if g["generate"] is not None:
             with self.at(path + ("generate",)):
                 strands = generate(surface, Generate(**g["generate"]), points_per_strand=4 * g["elements"] + 1)

@@ -1093,6 +1093,12 @@ GROOM_ROOT = Tagged("kind", {
         Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
         Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
     ), doc="A triangle surface read with trimesh."),
+    "usd": Table((
+        Field("file", String(), unit="", doc="A USD file, relative to the scene file's folder."),
+        Field("prim", String(), unit="", doc="Path of a Mesh prim in it; time-sampled points make it a point cache."),
+    ), doc="A USD mesh, animated by its points' time samples (a point cache, linear between samples; the "
+           "roots follow their triangles) or still; the stage's metersPerUnit, upAxis and the prim's "
+           "transform are applied."),
 }, doc="The surface the strands are rooted on, picked by `kind`.")
 
 GROOM_RENDER = Table((

@@ -4,6 +4,7 @@ and written back to USD as one BasisCurves prim, and render strands blended from
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ropekit.model import Model
 from ropekit.model.colliders import Sphere
@@ -205,3 +206,71 @@ def _dense(curve, per_segment: int = 2000) -> np.ndarray:
         a, b, c, d = p[i:i + 4]
         out.append((1 - u) ** 3 * a + 3 * (1 - u) ** 2 * u * b + 3 * (1 - u) * u**2 * c + u**3 * d)
     return np.vstack(out)
+
+
+def _point_cache(path, scale_z=None) -> np.ndarray:
+    """A USD Mesh of the head turning about z by 60 (3 tau^2 - 2 tau^3) degrees over 0.5 s, keyed
+    at 24 frames per second; with `scale_z`, it also stretches along z by up to that factor.
+    Returns the key times [s]."""
+    from pxr import Usd, UsdGeom, Vt
+
+    vertices, faces = Sphere(center=[0, 0, 0], radius=RADIUS).surface(1.0)
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    stage.SetTimeCodesPerSecond(24)
+    mesh = UsdGeom.Mesh.Define(stage, "/head")
+    mesh.CreateFaceVertexCountsAttr([3] * len(faces))
+    mesh.CreateFaceVertexIndicesAttr(faces.ravel().tolist())
+    points = mesh.CreatePointsAttr()
+    for k in range(13):
+        tau = k / 12
+        angle = np.radians(60.0) * (3 * tau**2 - 2 * tau**3)
+        c, s = np.cos(angle), np.sin(angle)
+        turned = vertices @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+        if scale_z is not None:
+            turned = turned * [1.0, 1.0, 1.0 + (scale_z - 1.0) * tau]
+        points.Set(Vt.Vec3fArray.FromNumpy(turned.astype(np.float32)), Usd.TimeCode(k))
+    stage.Save()
+    return np.arange(13) / 24
+
+
+@pytest.mark.parametrize("scale_z", [None, 1.3])
+def test_roots_follow_a_point_cached_surface(tmp_path, scale_z):
+    """A groom rooted on a USD point cache (the head turning, and also stretching): at every key
+    time each root sits at the barycentric blend of its triangle's cached corners and its root
+    tangent is the rest tangent turned with the triangle's frame (to 1e-9: the clamps hold them
+    exactly at the keys, the solver converges to 1e-12)."""
+    from ropekit.scene import scene_from_dict
+    from ropekit.usd import read_mesh
+
+    path = tmp_path / "head.usda"
+    times = _point_cache(path, scale_z)
+    doc = {"scene": {"gravity": [0, 0, 0]},
+           "grooms": {"hair": {"root": {"kind": "usd", "file": str(path), "prim": "/head"},
+                               "generate": {"count": 5, "length": 0.05, "seed": 2}, "elements": 3,
+                               "width": 2e-4}},
+           "analysis": {"kind": "dynamic", "duration": 0.5, "fps": 24, "dt": 1 / 240, "adaptive": False,
+                        "integrator": "generalized_alpha", "rho_inf": 0.5}}
+    scene = scene_from_dict(doc, source=str(tmp_path / "groom.toml"))
+    result = solve_dynamic(scene.model, scene.analysis.settings)
+    np.testing.assert_allclose(result.time, times, atol=1e-12)
+    surface = scene.model.grooms[0].surface
+    cache = read_mesh(path, "/head")
+    for rod in scene.model.rods:
+        rest = rod.centerline.evaluate(np.zeros(1))
+        faces, bary = surface._attachment(rest.positions)
+        corners = cache.vertices[:, surface.faces[faces[0]]]  # (T, 3, 3)
+        frames = np.stack([_frame_of(c) for c in corners])
+        for k in range(len(times)):
+            f = result.sample(rod.name, [0.0], frame=k)
+            np.testing.assert_allclose(f.positions[0], bary[0] @ corners[k], atol=1e-9)
+            turned = frames[k].T @ frames[0] @ rest.frames[0, 0]
+            np.testing.assert_allclose(f.frames[0, 0], turned, atol=1e-9)
+
+
+def _frame_of(corners: np.ndarray) -> np.ndarray:
+    e1 = corners[1] - corners[0]
+    n = np.cross(e1, corners[2] - corners[0])
+    e1, n = e1 / np.linalg.norm(e1), n / np.linalg.norm(n)
+    return np.stack([e1, np.cross(n, e1), n])
