@@ -1,7 +1,7 @@
 """Run a batch: skip what is done, run the rest on an executor, store each job as it finishes,
 keep the index current.
 
-    result = run_batch("assets/batches/pendulum_grid.toml", workers=2)
+    result = run_batch("assets/batches/elastica_grid.toml", workers=2)
     results = run_scenes([scene_a, scene_b_dict, "c.toml"])   # [JobResult], trajectories loaded
 """
 

@@ -133,6 +133,13 @@ def portable(doc: dict, folder: str) -> dict:
     files = [rod.get("centerline") for rod in (rods.values() if isinstance(rods, dict) else ())]
     colliders = doc.get("colliders", [])
     files += [c for c in (colliders if isinstance(colliders, list) else ()) if isinstance(c, dict)]
+    grooms = doc.get("grooms", {})
+    for groom in (grooms.values() if isinstance(grooms, dict) else ()):
+        if isinstance(groom, dict):
+            files.append(groom.get("root"))
+            curves = groom.get("curves")
+            if isinstance(curves, dict) and isinstance(curves.get("file"), str):
+                curves["file"] = os.path.normpath(os.path.join(folder, curves["file"]))
     for table in files:
         if isinstance(table, dict) and table.get("kind") in ("usd", "mesh") and isinstance(table.get("file"), str):
             table["file"] = os.path.normpath(os.path.join(folder, table["file"]))

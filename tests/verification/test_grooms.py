@@ -274,3 +274,24 @@ def _frame_of(corners: np.ndarray) -> np.ndarray:
     n = np.cross(e1, corners[2] - corners[0])
     e1, n = e1 / np.linalg.norm(e1), n / np.linalg.norm(n)
     return np.stack([e1, np.cross(n, e1), n])
+
+
+def test_a_groom_run_folder_bakes_again_from_anywhere(tmp_path, monkeypatch):
+    """scene.json names the groom's files by absolute path: `ropekit bake` of the run folder
+    works from another working directory and writes the same strands."""
+    from ropekit.cli import main
+    from ropekit.usd import read_curves
+
+    (tmp_path / "scene").mkdir()
+    _write_groom_usd(tmp_path / "scene" / "groom.usda", "linear")
+    (tmp_path / "scene" / "groom.toml").write_text(
+        '[grooms.hair]\ncurves = { file = "groom.usda", prim = "/groom" }\n'
+        f'root = {{ kind = "sphere", center = [0, 0, 0], radius = {RADIUS} }}\nelements = 4\n'
+        '[output]\nusd = true\nmcap = false\n')
+    monkeypatch.chdir(tmp_path / "scene")
+    assert main(["run", "groom.toml", "-o", str(tmp_path / "run"), "-q"]) == 0
+    monkeypatch.chdir(tmp_path)
+    assert main(["bake", str(tmp_path / "run"), "-o", str(tmp_path / "again.usda"), "-q"]) == 0
+    first, _ = read_curves(tmp_path / "run" / "groom.usdc", "/World/grooms/hair/strands")
+    again, _ = read_curves(tmp_path / "again.usda", "/World/grooms/hair/strands")
+    assert len(again) == 3 and all(np.array_equal(a.points, b.points) for a, b in zip(first, again))
