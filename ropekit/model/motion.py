@@ -9,6 +9,7 @@ change with t.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,9 @@ def _times(values, what: str) -> np.ndarray:
     if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ModelError(f"{what} must be at least two increasing finite times, got {values!r}")
     return t
+
+
+_EYE = np.eye(3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +49,9 @@ class Spin:
         if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-12:
             raise ModelError(f"spin axis must be a non-zero vector, got {self.axis!r}")
         object.__setattr__(self, "axis", axis / np.linalg.norm(axis))
+        k = self.axis
+        object.__setattr__(self, "_cross", np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]]))
+        object.__setattr__(self, "_outer", np.outer(k, k))
         if (self.times is None) != (self.omega is None):
             raise ModelError("a spin table needs both `times` and `omega`")
         if self.times is not None:
@@ -68,11 +75,11 @@ class Spin:
         return Rotation.from_rotvec(self.axis * self.angle(t))
 
     def matrix(self, t: float) -> np.ndarray:
-        """The rotation at t as a 3x3 matrix (Rodrigues' formula; cheaper than `rotation`)."""
-        c, s = np.cos(self.angle(t)), np.sin(self.angle(t))
-        k = self.axis
-        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        return c * np.eye(3) + s * kx + (1.0 - c) * np.outer(k, k)
+        """The rotation at t as a 3x3 matrix (Rodrigues' formula; cheaper than `rotation`, and
+        the solvers ask for it several times a step)."""
+        angle = self.angle(t)
+        c, s = math.cos(angle), math.sin(angle)
+        return c * _EYE + s * self._cross + (1.0 - c) * self._outer
 
     def position(self, t: float, rest: np.ndarray) -> np.ndarray:
         return rest
