@@ -299,7 +299,13 @@ class ConstraintSystem:
         row_index = np.concatenate([free] + row_parts).astype(int)
         col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
         values = np.concatenate([np.ones(len(free))] + value_parts)
-        basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(order)))
+        # CSR straight from the entries (unique, sorted by row then column): scipy's coordinate
+        # path costs more than the whole SVD for a moving clamp, which is reduced every step
+        entry = np.lexsort((col_index, row_index))
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(row_index, minlength=n), out=indptr[1:])
+        basis = sp.csr_matrix((values[entry], col_index[entry], indptr), shape=(n, len(order)))
+        basis.has_sorted_indices = True
         return Reduction(basis, particular)
 
 
