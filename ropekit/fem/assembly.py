@@ -34,6 +34,9 @@ class Assembler:
         self.mesh = mesh
         self._fe = np.zeros((mesh.element_count, 14))
         self._ke = None  # (E, 14, 14), allocated on the first tangent
+        # the energy of the last evaluation: a solver asks for the energy of the state its
+        # Newton iteration has just evaluated (the dynamic energy check), which then costs nothing
+        self._last = (None, None, 0.0)
 
     @cached_property
     def _pattern(self):
@@ -51,8 +54,10 @@ class Assembler:
     def _evaluate(self, q, chart, fe, ke, tangent):
         m = self.mesh
         chart = chart if chart is not None else m.reference_chart
-        return element_forces(m.G, m.quadrature_weights, m.kq, chart.arrays, m.stiffness, m.element_dofs, q,
-                              fe, ke, tangent)
+        energy = element_forces(m.G, m.quadrature_weights, m.kq, chart.arrays, m.stiffness, m.element_dofs, q,
+                                fe, ke, tangent)
+        self._last = (np.array(q, dtype=float), chart, energy)
+        return energy
 
     def element_blocks(self, q: np.ndarray, tangent: bool = True, chart=None):
         """Element energies (E,), forces (E, 14) and tangents (E, 14, 14, None without
@@ -66,7 +71,11 @@ class Assembler:
 
     def energy(self, q: np.ndarray, chart=None) -> float:
         """Strain energy [J] (Eq. 13a)."""
-        return float(self.element_blocks(q, tangent=False, chart=chart)[0].sum())
+        last_q, last_chart, energy = self._last
+        chart = chart if chart is not None else self.mesh.reference_chart
+        if last_chart is not chart or not np.array_equal(last_q, q):
+            energy = self.element_blocks(q, tangent=False, chart=chart)[0]
+        return float(energy.sum())
 
     def force(self, q: np.ndarray, chart=None) -> np.ndarray:
         """Internal force vector dPi/dq (ndof,)."""
