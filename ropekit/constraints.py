@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 from .errors import ConstraintError
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
+from .model.motion import Spin
 
 
 class Row(NamedTuple):
@@ -134,6 +135,23 @@ class ConstraintSystem:
                           getattr(it.constraint, "rotate", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
         self._cache: dict = {}
+        self.spin = self._common_spin()
+
+    def _common_spin(self) -> tuple[Spin, np.ndarray] | None:
+        """(spin, the point its axis passes through) when every constraint is a clamp or pin
+        turned by one Spin about one held point (a hub): then the supports move the rods as a
+        rigid rotation, else None."""
+        spins, centers = set(), []
+        for it in self.items:
+            con = it.constraint
+            if not isinstance(con, (Pin, Clamp)) or not isinstance(con.motion, Spin) or \
+                    getattr(con, "slide", None) is not None or getattr(con, "rotate", None) is not None:
+                return None
+            spins.add(con.motion)
+            centers.append(it.points.positions[0] if con.position is None else np.asarray(con.position, dtype=float))
+        if len(spins) != 1 or any(not np.allclose(c, centers[0], rtol=0.0, atol=1e-12) for c in centers):
+            return None
+        return spins.pop(), centers[0]
 
     def _blocks(self, n: int) -> list[tuple[np.ndarray, list[int]]]:
         """Groups of constraints that share DOFs: (DOFs, item indices), fixed for the model."""

@@ -27,6 +27,7 @@ from ..fem.loads import element_dead_loads
 from ..fem.blocks import BlockMatrix
 from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.mass import element_mass
+from ..fem.rigid import moved_rigidly
 from ..trajectory import Trajectory
 from . import linear
 from .newton import residual_floor, solve_reduced
@@ -129,6 +130,7 @@ class DynamicSolver:
         self._length = max(rod.length for rod in model.rods)
         total_mass = float(np.sum(mesh.mass_per_length * mesh.element_length))
         self._energy_scale = total_mass * float(np.linalg.norm(model.gravity)) * self._length
+        self.spin = model.constraint_system.spin
 
     # ---------------------------------------------------------------- energies
     def _gravity_offset(self) -> float:
@@ -206,9 +208,7 @@ class DynamicSolver:
         scale = max(np.linalg.norm(self.problem.dead), np.linalg.norm(self.mass @ a0),
                     np.linalg.norm(self.mass @ v0) / dt,
                     0.0 if state.reaction is None else np.linalg.norm(state.reaction), 1e-300)
-        # the acceleration term would carry Newmark's undamped high-frequency noise into the
-        # guess (measured on the rotor: 10x more failed steps, 5 instead of 3 iterations)
-        guess = q0 + dt * v0
+        guess = self.predict(state, t1)
         contact = self.problem.contact
         if contact is not None:  # the guess must not pass through anything either
             free = contact.step_limit(q0, guess - q0)
@@ -229,6 +229,24 @@ class DynamicSolver:
         self.check_energy(state, new, info["driver_work"])
         new, info["reanchored"] = self.reanchor(new)
         return new, info
+
+    def predict(self, state: State, t1: float) -> np.ndarray:
+        """Newton's starting point at t1: with a spinning hub (ConstraintSystem.spin) the
+        previous shape turned rigidly with the hub, else q + dt v.
+
+        A linear extrapolation of a spinning rod leaves its circle by r (omega dt)^2 / 2, which
+        the axial stiffness turns into a strain energy 10-100 times the rod's and a tangent
+        that loses definiteness: Newton diverged on the rotor above dt = 1.5 ms. The turned
+        shape has the previous strain exactly and meets the clamp at t1. Neither adds the
+        velocity of the deformation or the acceleration: they carry Newmark's undamped
+        high-frequency noise into the guess (measured on the rotor: many failed steps, 3 to 5
+        instead of 2 iterations).
+        """
+        if self.spin is None:
+            return state.q + (t1 - state.t) * state.v
+        spin, center = self.spin
+        turn = spin.matrix(t1) @ spin.matrix(state.t).T
+        return moved_rigidly(self.model.mesh, state.chart, state.q, turn, center, center)
 
     def reanchor(self, state: State) -> tuple[State, int]:
         """The state with its chart's conversions followed to it and, with the adaptive chart,
