@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 from .errors import ConstraintError
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
+from .model.motion import Spin
 
 
 class Row(NamedTuple):
@@ -134,6 +135,23 @@ class ConstraintSystem:
                           getattr(it.constraint, "rotate", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
         self._cache: dict = {}
+        self.spin = self._common_spin()
+
+    def _common_spin(self) -> tuple[Spin, np.ndarray] | None:
+        """(spin, the point its axis passes through) when every constraint is a clamp or pin
+        turned by one Spin about one held point (a hub): then the supports move the rods as a
+        rigid rotation, else None."""
+        spins, centers = set(), []
+        for it in self.items:
+            con = it.constraint
+            if not isinstance(con, (Pin, Clamp)) or not isinstance(con.motion, Spin) or \
+                    getattr(con, "slide", None) is not None or getattr(con, "rotate", None) is not None:
+                return None
+            spins.add(con.motion)
+            centers.append(it.points.positions[0] if con.position is None else np.asarray(con.position, dtype=float))
+        if len(spins) != 1 or any(not np.allclose(c, centers[0], rtol=0.0, atol=1e-12) for c in centers):
+            return None
+        return spins.pop(), centers[0]
 
     def _blocks(self, n: int) -> list[tuple[np.ndarray, list[int]]]:
         """Groups of constraints that share DOFs: (DOFs, item indices), fixed for the model."""
@@ -299,7 +317,13 @@ class ConstraintSystem:
         row_index = np.concatenate([free] + row_parts).astype(int)
         col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
         values = np.concatenate([np.ones(len(free))] + value_parts)
-        basis = sp.csr_matrix((values, (row_index, col_index)), shape=(n, len(order)))
+        # CSR straight from the entries (unique, sorted by row then column): scipy's coordinate
+        # path costs more than the whole SVD for a moving clamp, which is reduced every step
+        entry = np.lexsort((col_index, row_index))
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(row_index, minlength=n), out=indptr[1:])
+        basis = sp.csr_matrix((values[entry], col_index[entry], indptr), shape=(n, len(order)))
+        basis.has_sorted_indices = True
         return Reduction(basis, particular)
 
 
