@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 from .errors import ConstraintError
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
-from .model.motion import Spin
+from .model.motion import Riding, Spin
 
 
 class Row(NamedTuple):
@@ -102,6 +102,19 @@ class _Item(NamedTuple):
     held: np.ndarray | None  # a clamp's held frame at full load before any motion (rows, global)
 
 
+class Carrier(NamedTuple):
+    """A rigid motion that carries all the supports: `body` (a Spin or Keyframes) turns about and
+    moves `origin` [m, global]."""
+
+    body: object
+    origin: np.ndarray
+
+    def between(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rotation, where origin is at t0, where at t1): r(t1) = c1 + rotation (r(t0) - c0)."""
+        turn = self.body.matrix(t1) @ self.body.matrix(t0).T
+        return turn, self.body.position(t0, self.origin), self.body.position(t1, self.origin)
+
+
 class ConstraintSystem:
     """The affine constraints of a model, evaluated at (load factor, time) and eliminated."""
 
@@ -135,23 +148,28 @@ class ConstraintSystem:
                           getattr(it.constraint, "rotate", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
         self._cache: dict = {}
-        self.spin = self._common_spin()
+        self.carrier = self._common_carrier()
 
-    def _common_spin(self) -> tuple[Spin, np.ndarray] | None:
-        """(spin, the point its axis passes through) when every constraint is a clamp or pin
-        turned by one Spin about one held point (a hub): then the supports move the rods as a
-        rigid rotation, else None."""
-        spins, centers = set(), []
+    def _common_carrier(self) -> Carrier | None:
+        """The rigid motion that carries every support, when there is one: every constraint a
+        clamp or pin turned by one Spin about one held point (a hub), or riding on one rigid
+        body (motion.Riding: the roots of a groom on a moving head). Else None."""
+        motions, centers = set(), []
         for it in self.items:
             con = it.constraint
-            if not isinstance(con, (Pin, Clamp)) or not isinstance(con.motion, Spin) or \
+            if not isinstance(con, (Pin, Clamp)) or not isinstance(con.motion, (Spin, Riding)) or \
                     getattr(con, "slide", None) is not None or getattr(con, "rotate", None) is not None:
                 return None
-            spins.add(con.motion)
+            motions.add(con.motion)
             centers.append(it.points.positions[0] if con.position is None else np.asarray(con.position, dtype=float))
-        if len(spins) != 1 or any(not np.allclose(c, centers[0], rtol=0.0, atol=1e-12) for c in centers):
+        if len(motions) != 1:
             return None
-        return spins.pop(), centers[0]
+        motion = motions.pop()
+        if isinstance(motion, Riding):
+            return Carrier(motion.body, motion.origin)
+        if any(not np.allclose(c, centers[0], rtol=0.0, atol=1e-12) for c in centers):
+            return None
+        return Carrier(motion, centers[0])
 
     def _blocks(self, n: int) -> list[tuple[np.ndarray, list[int]]]:
         """Groups of constraints that share DOFs: (DOFs, item indices), fixed for the model."""

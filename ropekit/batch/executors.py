@@ -128,7 +128,8 @@ class DaskCluster:
             with client:
                 yield client
             return
-        with _environment(SINGLE_THREAD):
+        # the workers' statistical profiler samples every 10 ms: a quarter more time per job here
+        with _environment({**SINGLE_THREAD, "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}):
             cluster = distributed.LocalCluster(n_workers=self.local_workers, threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=logging.ERROR)
         with cluster, distributed.Client(cluster) as client:

@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator
 from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 from ..errors import ModelError
@@ -59,6 +58,8 @@ class Spin:
             w = np.asarray(self.omega, dtype=float)
             if w.shape != t.shape or not np.all(np.isfinite(w)):
                 raise ModelError("spin omega must have one finite speed per time")
+            from scipy.interpolate import PchipInterpolator  # on use: the package costs 0.4 s to import
+
             speed = PchipInterpolator(t, w, extrapolate=True)
             object.__setattr__(self, "_angle_table", speed.antiderivative())
             object.__setattr__(self, "_t0", t[0])
@@ -112,6 +113,8 @@ class Keyframes:
             if p.shape != (len(t), 3) or not np.all(np.isfinite(p)):
                 raise ModelError(f"keyframe positions must be {len(t)} points [x, y, z]")
             object.__setattr__(self, "positions", p)
+            from scipy.interpolate import CubicSpline  # on use: the package costs 0.4 s to import
+
             interp = CubicSpline(t, p, bc_type="clamped") if self.interpolation == "smooth" else None
             object.__setattr__(self, "_position_spline", interp)
         if self.rotations is not None:

@@ -130,7 +130,7 @@ class DynamicSolver:
         self._length = max(rod.length for rod in model.rods)
         total_mass = float(np.sum(mesh.mass_per_length * mesh.element_length))
         self._energy_scale = total_mass * float(np.linalg.norm(model.gravity)) * self._length
-        self.spin = model.constraint_system.spin
+        self.carrier = model.constraint_system.carrier
 
     # ---------------------------------------------------------------- energies
     def _gravity_offset(self) -> float:
@@ -231,8 +231,9 @@ class DynamicSolver:
         return new, info
 
     def predict(self, state: State, t1: float) -> np.ndarray:
-        """Newton's starting point at t1: with a spinning hub (ConstraintSystem.spin) the
-        previous shape turned rigidly with the hub, else q + dt v.
+        """Newton's starting point at t1: when one rigid motion carries every support (a
+        spinning hub, the head a groom grows on: ConstraintSystem.carrier) the previous shape
+        carried along by it, else q + dt v.
 
         A linear extrapolation of a spinning rod leaves its circle by r (omega dt)^2 / 2, which
         the axial stiffness turns into a strain energy 10-100 times the rod's and a tangent
@@ -242,11 +243,10 @@ class DynamicSolver:
         high-frequency noise into the guess (measured on the rotor: many failed steps, 3 to 5
         instead of 2 iterations).
         """
-        if self.spin is None:
+        if self.carrier is None:
             return state.q + (t1 - state.t) * state.v
-        spin, center = self.spin
-        turn = spin.matrix(t1) @ spin.matrix(state.t).T
-        return moved_rigidly(self.model.mesh, state.chart, state.q, turn, center, center)
+        turn, center_from, center_to = self.carrier.between(state.t, t1)
+        return moved_rigidly(self.model.mesh, state.chart, state.q, turn, center_from, center_to)
 
     def reanchor(self, state: State) -> tuple[State, int]:
         """The state with its chart's conversions followed to it and, with the adaptive chart,

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
 from ..errors import ConvergenceError, ModelError
@@ -234,7 +233,7 @@ class ShootingPath:
             if np.allclose(s[sel], self.s[j]):
                 y[sel] = start
                 continue
-            sol = solve_ivp(lambda t, v: ode.rhs(np.array([t]), v[None, :])[0], (self.s[j], s[sel].max()), start,
+            sol = _solve_ivp()(lambda t, v: ode.rhs(np.array([t]), v[None, :])[0], (self.s[j], s[sel].max()), start,
                             method=self.settings.method, rtol=self.settings.rtol, atol=self.settings.rtol * ode.scale,
                             dense_output=True)
             y[sel] = sol.sol(s[sel]).T
@@ -381,7 +380,7 @@ class _Shooter:
         def fun(tau, flat):
             return ode.rhs(s0 + tau, flat.reshape(-1, STATE)).ravel()
 
-        sol = solve_ivp(fun, (0.0, h), start.ravel(), method=self.settings.method, rtol=self.settings.rtol,
+        sol = _solve_ivp()(fun, (0.0, h), start.ravel(), method=self.settings.method, rtol=self.settings.rtol,
                         atol=atol)
         if not sol.success:
             raise ConvergenceError(f"shooting integration failed: {sol.message}")
@@ -534,3 +533,10 @@ def solve_shooting(model_or_problem, load_factors=None, settings: ShootingSettin
         out.append(shooter.states(z, target))
         iterations.append(its)
     return ShootingPath(problem, shooter.s, lams, np.array(out), iterations, time.perf_counter() - start, settings)
+
+
+def _solve_ivp():
+    """scipy's solve_ivp, imported on first use (scipy.integrate costs a fraction of a second)."""
+    from scipy.integrate import solve_ivp
+
+    return solve_ivp

@@ -1,13 +1,13 @@
 """Batch benchmark: 32 jobs, each a 20-element rope swinging for 1 s of dynamics (the rope of
-assets/scenes/pendulum_rope.toml with seeded random thickness, stiffness and density), run by
-`run_batch` through the local process pool with 1 and with 2 workers and through a Dask
-LocalCluster with 2 workers, each into a fresh folder.
+assets/scenes/pendulum_rope.toml with seeded random thickness, stiffness and density), run as a
+user runs them, `ropekit batch BATCH.toml` in a fresh process each time: through the local process
+pool with 1 and with 2 workers and through a Dask LocalCluster with 2 workers.
 
-Prints one JSON object per executor (wall time of the whole batch including starting the workers,
-jobs per second, speed-up over the 1-worker pool in the same run, the sum of the jobs' own wall
-times) and a summary with the issue's goals: at least 1.8x on 2 workers, and a Dask overhead
-(Dask's wall time minus the 2-worker pool's) under 1 s per batch. The three runs' result.npz
-files are compared byte for byte.
+Prints one JSON object per executor (wall time of the whole command, including starting Python,
+the workers and the cluster; jobs per second; speed-up over the 1-worker pool in the same run;
+the sum of the jobs' own wall times from index.json) and a summary with the issue's goals: at
+least 1.8x on 2 workers, and a Dask overhead (Dask's wall time minus the 2-worker pool's) under
+1 s per batch. The three runs' result.npz files are compared byte for byte.
 
     python scripts/bench/batch.py [--jobs 32] [--duration 1.0]
 """
@@ -18,26 +18,40 @@ import argparse
 import json
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from ropekit.batch import DaskCluster, LocalPool, batch_from_dict, run_batch
-from ropekit.batch.index import JOBS_DIR
+from ropekit.batch.index import INDEX_JSON, JOBS_DIR
 
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "pendulum_rope.toml"
 GOAL_SPEEDUP = 1.8
 GOAL_DASK_OVERHEAD = 1.0
 
 
-def bench_batch(jobs: int, duration: float):
-    return batch_from_dict({
-        "batch": {"name": "bench", "scene": str(SCENE)},
-        "set": {"rods.rope.elements": 20, "analysis.duration": duration, "output.usd": False, "output.mcap": False},
-        "random": {"count": jobs, "seed": 1, "rods.rope.section.diameter": {"log_uniform": [0.006, 0.02]},
-                   "materials.rubber.youngs_modulus": {"log_uniform": [10e6, 40e6]},
-                   "materials.rubber.density": {"uniform": [900, 1500]}},
-    }, source="<bench>")
+def batch_file(folder: Path, jobs: int, duration: float) -> Path:
+    path = folder / "bench.toml"
+    path.write_text(f"""
+[batch]
+name = "bench"
+scene = "{SCENE.as_posix()}"
+
+[set]
+"rods.rope.elements" = 20
+"analysis.duration" = {duration}
+"output.usd" = false
+"output.mcap" = false
+
+[random]
+count = {jobs}
+seed = 1
+"rods.rope.section.diameter" = {{ log_uniform = [0.006, 0.02] }}
+"materials.rubber.youngs_modulus" = {{ log_uniform = [10e6, 40e6] }}
+"materials.rubber.density" = {{ uniform = [900, 1500] }}
+""")
+    return path
 
 
 def results(folder: Path) -> dict[str, bytes]:
@@ -49,22 +63,24 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=32)
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per job")
     args = parser.parse_args()
-    batch = bench_batch(args.jobs, args.duration)
-    executors = [("pool_1", LocalPool(1)), ("pool_2", LocalPool(2)), ("dask_2", DaskCluster(local_workers=2))]
+    runs = [("pool_1", ["-j", "1"]), ("pool_2", ["-j", "2"]), ("dask_2", ["--dask-local", "2"])]
     rows, outputs = {}, {}
     with tempfile.TemporaryDirectory(prefix="ropekit-bench-batch-") as tmp:
-        for name, executor in executors:
+        path = batch_file(Path(tmp), args.jobs, args.duration)
+        for name, options in runs:
+            out = Path(tmp) / name
             start = time.perf_counter()
-            result = run_batch(batch, Path(tmp) / name, executor=executor)
+            proc = subprocess.run([sys.executable, "-m", "ropekit", "batch", str(path), "-o", str(out), "-q", *options],
+                                  capture_output=True, text=True)
             wall = time.perf_counter() - start
-            if not result.ok:
-                raise SystemExit(f"{name}: {result.count('failed')} jobs failed: "
-                                 f"{[r['message'] for r in result.rows if r['status'] != 'completed'][:1]}")
-            outputs[name] = results(Path(tmp) / name)
+            if proc.returncode != 0:
+                raise SystemExit(f"{name}: ropekit batch failed: {proc.stderr.strip()}")
+            index = json.loads((out / INDEX_JSON).read_text())
+            outputs[name] = results(out)
             rows[name] = {
-                "executor": name, "description": executor.describe(), "jobs": len(batch.jobs),
-                "wall_seconds": round(wall, 3), "jobs_per_second": round(len(batch.jobs) / wall, 3),
-                "job_seconds_sum": round(sum(r["wall_seconds"] for r in result.rows), 3),
+                "executor": name, "options": " ".join(options), "jobs": index["jobs"],
+                "wall_seconds": round(wall, 3), "jobs_per_second": round(index["jobs"] / wall, 3),
+                "job_seconds_sum": round(sum(r["wall_seconds"] for r in index["rows"]), 3),
             }
             rows[name]["speedup_vs_pool_1"] = round(rows["pool_1"]["wall_seconds"] / wall, 3)
             print(json.dumps(rows[name]), flush=True)
@@ -72,7 +88,7 @@ def main() -> None:
     overhead = rows["dask_2"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     print(json.dumps({
         "summary": True, "machine": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-        "jobs": len(batch.jobs), "simulated_seconds_per_job": args.duration,
+        "jobs": args.jobs, "simulated_seconds_per_job": args.duration,
         "speedup_pool_2": speedup, "goal_speedup": GOAL_SPEEDUP, "speedup_met": speedup >= GOAL_SPEEDUP,
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
