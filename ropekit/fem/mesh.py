@@ -60,11 +60,12 @@ class Mesh:
         self.element_rod = np.concatenate(rod_of)
         self.element_dofs = (7 * self.connectivity[:, :, None] + np.arange(7)).reshape(-1, 14)
 
-        # material and section stiffness per element: (EA, GJ, EI2, EI3) of Eq. 13b
+        # material and section stiffness per element: (EA, GJ, EI2, EI3) of Eq. 13b, EA times the
+        # rod's stretch_scale
         stiff, mass, spin = [], [], []
         for rod in model.rods:
             m, sec = rod.material, rod.section
-            row = [m.youngs_modulus * sec.area, m.shear_modulus * sec.torsion_constant,
+            row = [m.youngs_modulus * sec.area * rod.stretch_scale, m.shear_modulus * sec.torsion_constant,
                    m.youngs_modulus * sec.i2, m.youngs_modulus * sec.i3]
             stiff.append(np.tile(row, (rod.elements, 1)))
             mass.append(np.full(rod.elements, m.density * sec.area))

@@ -259,8 +259,16 @@ class Groom:
     render: RenderStrands | None = field(default=None)
 
 
+STRETCH_SCALE = 0.01
+"""A strand's default Rod.stretch_scale: a 100 micrometre strand of 10 cm is 1000 diameters
+long, where the element's membrane locking is worst. Scaled, its 12-element shape error drops
+about 25-fold, Newton needs fewer iterations, and it stretches by 4e-5 under its own weight
+instead of 4e-7 (tests/verification/test_grooms.py)."""
+
+
 def groom_rods(name: str, strands: list[np.ndarray | Centerline], widths, surface: RootSurface, elements: int,
-               material: Material = KERATIN) -> tuple[list[Rod], list[Clamp], np.ndarray]:
+               material: Material = KERATIN,
+               stretch_scale: float = STRETCH_SCALE) -> tuple[list[Rod], list[Clamp], np.ndarray]:
     """One Rod per strand (named NAME_0000, ...; a circle of the strand's width; its rest shape
     the strand's centerline, see strand_centerline) and the Clamp of each root, riding on the
     surface's motion.
@@ -275,7 +283,7 @@ def groom_rods(name: str, strands: list[np.ndarray | Centerline], widths, surfac
     rods, clamps = [], []
     for i, (centerline, width, motion) in enumerate(zip(centerlines, widths, surface.root_motions(roots))):
         rod_name = f"{name}_{i:04d}"
-        rods.append(Rod(rod_name, centerline, circle(float(width)), material, elements))
+        rods.append(Rod(rod_name, centerline, circle(float(width)), material, elements, stretch_scale=stretch_scale))
         clamps.append(Clamp(rod_name, "start", motion=motion))
     return rods, clamps, widths
 

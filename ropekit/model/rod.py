@@ -22,7 +22,11 @@ class Rod:
     roll it reads at its end (the ring's phi goes once around by that much).
     `self_contact`: the rod may not pass through itself (contact.py; other rods and colliders
     are always contacts); `contact_radius` [m]: its thickness for contact (default: the
-    radius of the circle bounding the section)."""
+    radius of the circle bounding the section).
+    `stretch_scale`: a factor on the axial stiffness EA only (not on the mass or bending). The
+    cubic element cannot bend without some spurious stretch, so a very slender rod (hair: length
+    1000 diameters) bends too stiffly at coarse meshes (membrane locking); a factor of 0.01
+    removes most of it while the rod stays practically inextensible (docs/theory.md)."""
 
     name: str
     centerline: Centerline
@@ -32,8 +36,12 @@ class Rod:
     twist_turns: int = 0
     self_contact: bool = False
     contact_radius: float | None = None
+    stretch_scale: float = 1.0
 
     def __post_init__(self) -> None:
+        scale = self.stretch_scale
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and 0 < scale <= 1):
+            raise ModelError(f"rod {self.name!r}: stretch_scale must be a number in (0, 1], got {scale!r}")
         if not isinstance(self.elements, (int, np.integer)) or isinstance(self.elements, bool) or self.elements < 1:
             raise ModelError(f"rod {self.name!r}: elements must be a positive integer, got {self.elements!r}")
         if self.closed and self.elements < 3:

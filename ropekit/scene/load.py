@@ -326,7 +326,7 @@ class _Builder:
             self.fail(path, "the stiffness (E A, G J, E I) or the mass per length is out of range")
         with self.at(path):
             return Rod(key, centerline, section, material, r["elements"], r["twist_turns"], r["self_contact"],
-                       r["contact_radius"])
+                       r["contact_radius"], r["stretch_scale"])
 
     def groom(self, key: str, g: dict, materials: dict[str, Material]) -> tuple[Groom, list[Clamp]]:
         """A groom's strands as rods (added to self.rods) and their root clamps."""
@@ -370,7 +370,8 @@ class _Builder:
         if taken:
             self.fail(path, f"its strands are named {names[0]} ... {names[-1]}, but rod {taken[0]!r} exists")
         with self.at(path):
-            rods, clamps, widths = groom_rods(key, strands, widths, surface, g["elements"], material)
+            rods, clamps, widths = groom_rods(key, strands, widths, surface, g["elements"], material,
+                                              g["stretch_scale"])
             render = None
             if g["render"] is not None:
                 roots = np.array([r.centerline.evaluate(np.zeros(1)).positions[0] for r in rods])

@@ -696,6 +696,9 @@ ROD = Table((
     Field("centerline", CENTERLINE, unit="", doc="Reference centerline (see below)."),
     Field("self_contact", Boolean(), False, "-", "The rod may not pass through itself (contact)."),
     Field("contact_radius", POSITIVE, None, "m", "Thickness for contact (default: the section's bounding radius)."),
+    Field("stretch_scale", Number(0.0, 1.0, closed=True), 1.0, "-",
+          "Factor on the axial stiffness EA alone: below 1 it relieves the membrane locking of very slender rods "
+          "(see docs/theory.md); in (0, 1]."),
     Field("twist_turns", Integer(-10_000, 10_000), 0, "",
           "Closed rods only: whole turns of twist closed into the ring (its linking number relative "
           "to the reference frames)."),
@@ -1117,6 +1120,8 @@ GROOM = Table((
     Field("material", String(name=True), None, "",
           "A name from `[materials]` (default: keratin, E = 3 GPa, nu = 0.35, 1300 kg/m^3)."),
     Field("width", POSITIVE, 80e-6, "m", "Strand diameter where the curves carry no widths, and of generated strands."),
+    Field("stretch_scale", Number(0.0, 1.0, closed=True), 0.01, "-",
+          "Factor on the strands' axial stiffness EA alone (relieves membrane locking; see docs/grooms.md)."),
     Field("render", GROOM_RENDER, None, "", "Render strands interpolated from the simulated ones (levels of detail)."),
 ), doc="A groom: many strands rooted on a surface, baked as one BasisCurves prim.",
     rules=(exactly_one("curves", "generate"),))

@@ -14,13 +14,13 @@ E = 1e7
 L = 1.0
 
 
-def _tip(section, elements, alpha, load_steps=5):
+def _tip(section, elements, alpha, load_steps=5, stretch_scale=1.0):
     """Cantilever along x (up z), clamped at s = 0, dead tip load -P z with P = alpha EI2/L^2;
     returns the tip position."""
     ei = E * section.i2
     model = rk.Model(
         [rk.Rod("r", rk.Line([0, 0, 0], [L, 0, 0], up=[0, 0, 1]), section,
-                rk.Material.from_moduli(E, poisson_ratio=0.3), elements)],
+                rk.Material.from_moduli(E, poisson_ratio=0.3), elements, stretch_scale=stretch_scale)],
         [rk.Clamp("r", "start")],
         [rk.PointForce("r", "end", [0.0, 0.0, -alpha * ei / L**2])],
     )
@@ -95,14 +95,14 @@ def test_elastica_tip_error_converges_at_fourth_order(alpha):
     assert np.all(np.diff(errors) < 0)
 
 
-def _slender_errors(slenderness, elements, alpha=2.0):
+def _slender_errors(slenderness, elements, alpha=2.0, stretch_scale=1.0):
     """Tip errors / L of a rectangular cantilever of thickness L/slenderness (width 0.01)."""
     section = rk.rectangle(0.01, L / slenderness)
-    ei, ea = E * section.i2, E * section.area
+    ei, ea = E * section.i2, E * section.area * stretch_scale
     ref = planar_cantilever(L, ei, ea, tip_force=(0.0, -alpha * ei / L**2))
     out = []
     for n in elements:
-        tip = _tip(section, n, alpha)
+        tip = _tip(section, n, alpha, stretch_scale=stretch_scale)
         out.append(np.hypot(tip[0] - ref["x"], tip[2] - ref["z"]) / L)
     return np.array(out)
 
@@ -146,3 +146,30 @@ def test_no_membrane_locking_at_slenderness_1000():
     print(f"ratio of the 10-element errors (L/h 1000 : 10): {slender[1] / stocky[1]:.0f}")
     assert slender[1] <= 10.0 * stocky[1]
     assert local_rates(elements, slender)[0] >= local_rates(elements, stocky)[0] - 0.5
+
+
+def test_stretch_scale_relieves_membrane_locking():
+    """Rod.stretch_scale s scales EA alone, so the discrete rod's ratio EA / EI, which sets the
+    locking, becomes that of a rod sqrt(s) times as slender: at s = 0.01 (the grooms' default) a
+    rod of L/h = 1000 has the discretization errors of an unscaled rod of L/h = 100 (to 10%,
+    at 5, 10 and 20 elements), more than 10 times smaller at 10 elements than unscaled. It stays
+    a thin rod: its exact tip (the extensible elastica with EA / 100) is within 1e-5 L of the
+    unscaled one's.
+
+    SOURCE: extensible elastica by shooting (references.planar_cantilever) with each EA.
+    TOLERANCE: 10% between the two error series (they differ only through the load's scale);
+    1e-5 L between the two exact tips.
+    """
+    elements = [5, 10, 20]
+    unscaled = _slender_errors(1000.0, elements)
+    scaled = _slender_errors(1000.0, elements, stretch_scale=0.01)
+    like = _slender_errors(100.0, elements)
+    print_table("alpha = 2: tip error / L", elements,
+                {"L/h=1000": unscaled, "L/h=1000, EA/100": scaled, "L/h=100": like})
+    np.testing.assert_allclose(scaled, like, rtol=0.1)
+    assert scaled[1] < unscaled[1] / 10.0
+    section = rk.rectangle(0.01, L / 1000.0)
+    ei, ea = E * section.i2, E * section.area
+    exact = planar_cantilever(L, ei, ea, tip_force=(0.0, -2.0 * ei / L**2))
+    thinner = planar_cantilever(L, ei, 0.01 * ea, tip_force=(0.0, -2.0 * ei / L**2))
+    assert np.hypot(exact["x"] - thinner["x"], exact["z"] - thinner["z"]) < 1e-5 * L

@@ -295,3 +295,28 @@ def test_a_groom_run_folder_bakes_again_from_anywhere(tmp_path, monkeypatch):
     first, _ = read_curves(tmp_path / "run" / "groom.usdc", "/World/grooms/hair/strands")
     again, _ = read_curves(tmp_path / "again.usda", "/World/grooms/hair/strands")
     assert len(again) == 3 and all(np.array_equal(a.points, b.points) for a, b in zip(first, again))
+
+
+def test_the_default_stretch_scale_converges_faster_to_the_same_strand():
+    """A curly 100-micrometre strand (1000 diameters long) hanging from a still head: with the
+    grooms' default stretch_scale s (EA / 100) and unscaled, the 96-element tips differ by no
+    more than the scaled strand's extra stretch under its own weight, at most rho g L^2 / (s E)
+    (4e-6 m, 4e-5 of the strand; the difference is the same at 192 elements), while at 12
+    elements the scaled strand's tip is at least 10 times closer to its converged position
+    (membrane locking, see test_elastica.test_stretch_scale_relieves_membrane_locking)."""
+    from ropekit.model.groom import STRETCH_SCALE
+
+    surface = head()
+    strand = generate(surface, Generate(1, 0.1, curl_radius=0.003, curl_turns=1.0, seed=4), points_per_strand=49)
+
+    def tip(elements: int, scale: float) -> np.ndarray:
+        rods, clamps, widths = groom_rods("hair", strand, 1e-4, surface, elements, stretch_scale=scale)
+        result = solve_static(Model(rods, clamps, gravity=[0, 0, -9.81]), StaticSettings(load_steps=20))
+        return result.sample(rods[0].name).positions[-1]
+
+    fine = {scale: tip(96, scale) for scale in (1.0, STRETCH_SCALE)}
+    keratin = groom_rods("hair", strand, 1e-4, surface, 1)[0][0].material
+    stretch = keratin.density * 9.81 * 0.1**2 / (STRETCH_SCALE * keratin.youngs_modulus)
+    assert np.linalg.norm(fine[1.0] - fine[STRETCH_SCALE]) < stretch
+    coarse = {scale: np.linalg.norm(tip(12, scale) - fine[scale]) for scale in (1.0, STRETCH_SCALE)}
+    assert coarse[STRETCH_SCALE] < coarse[1.0] / 10.0, coarse
