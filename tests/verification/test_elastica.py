@@ -127,7 +127,8 @@ def test_slender_elastica_converges_at_fourth_order():
     "drops from 5.3 to 2.3. ropekit/fem/element.py integrates the axial energy EA e^2 of the "
     "cubic-Hermite element with 5 Gauss points (mesh.QUADRATURE_ORDER): the cubic components "
     "cannot bend inextensibly, so the spurious axial strain stiffens slender rods "
-    "(DESIGN.md section 2 notes it; an assumed-strain or stabilized axial term is needed)."))
+    "(DESIGN.md section 2 notes it; an assumed-strain or stabilized axial term is needed; "
+    "Rod.stretch_scale relieves it, see test_stretch_scale_relieves_membrane_locking)."))
 def test_no_membrane_locking_at_slenderness_1000():
     """Membrane locking: the discretization error of a slender rod must not depend on its
     slenderness. Tip-loaded cantilever (alpha = 2, moderate deflection: tip angle 45 deg) at
