@@ -4,6 +4,7 @@ Channels, all at the simulation time (a static run's load step k at k / fps, as 
 
     /rods     foxglove.SceneUpdate      per sample: each rod's centerline as a line strip, and
                                         its tube as a triangle list when tubes are logged
+                                        (not for the strands of grooms: lines only)
     /frames   foxglove.FrameTransforms  per sample: "world" -> "<rod>/start", "<rod>/end" and
                                         "<rod>/probe<i>" (the [output] probes), the section frame
     /solver   JSON, ropekit.SolverStep  per step: time, dt, Newton iterations and residual norms,
@@ -166,6 +167,7 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
     options' samples), with its probes, in one Trajectory.sample per rod and time sample."""
     view = kinematic_view(trajectory)  # positions and frames only: no inertia in the forces
     per_element = tubes.samples if tubes is not None else per_element
+    strands = {name for groom in trajectory.model.grooms for name in groom.rods}  # thinner than a pixel: lines only
     out = []
     for rod in trajectory.model.rods:
         s = sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed)
@@ -175,7 +177,7 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
         positions = np.stack([f.positions for f in fields])
         frames = np.stack([f.frames for f in fields])
         tube = None
-        if tubes is not None:
+        if tubes is not None and rod.name not in strands:
             tube = tube_topology(s, rod.length, rod.closed, section_profile(rod.section, tubes.sides))
         n = len(s)
         ends = [0] if rod.closed else [0, n - 1]
