@@ -1,9 +1,11 @@
-"""Grooms: many short, thin strands (hair, fur) rooted on a surface that may move rigidly.
+"""Grooms: many short, thin strands (hair, fur) rooted on a surface that may move rigidly or
+deform (a point cache).
 
 Each strand is an ordinary Rod (its rest shape, so its initial curvatures, from the strand's
 points) clamped at its root: the clamp holds the root point and the strand's root tangent and
-rides on the root surface's rigid motion (motion.Riding). Strands that do not touch each other
-are independent; the solvers treat the groom's rods as one block-diagonal system.
+rides on the root surface's rigid motion (motion.Riding), or follows its triangle of a point
+cache (per-root Keyframes). Strands that do not touch each other are independent; the solvers
+treat the groom's rods as one block-diagonal system.
 
 A groom can also carry render strands: roots scattered over the surface, each following a blend
 of its three nearest simulated (guide) strands with barycentric weights, so that many render
@@ -154,7 +156,8 @@ def attach(surface: RootSurface, points: np.ndarray) -> tuple[np.ndarray, np.nda
 
     mesh = surface.mesh()
     points = np.asarray(points, dtype=float).reshape(-1, 3)
-    # the closest triangle is among those with the nearest centroids (exact distances decide)
+    # the closest triangle is nearly always among the 16 with the nearest centroids (a mesh of
+    # very uneven triangles could need more); exact distances decide among them
     k = min(16, len(mesh.faces))
     _, near = cKDTree(mesh.triangles_center).query(points, k=k)
     near = near.reshape(len(points), k)
