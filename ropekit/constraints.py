@@ -17,12 +17,18 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial.transform import Rotation
 
 from .errors import ConstraintError
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
 from .model.motion import Riding, Spin
+
+
+def _rotation():
+    """scipy's Rotation, imported on use (scipy.spatial takes 0.2 s to import)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
 
 
 class Row(NamedTuple):
@@ -49,14 +55,14 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
         axis = np.cross(frame[0], d)
         sin, cos = np.linalg.norm(axis), float(np.dot(frame[0], d))
         if sin > 1e-12:
-            rot = Rotation.from_rotvec(axis / sin * np.arctan2(sin, cos))
+            rot = _rotation().from_rotvec(axis / sin * np.arctan2(sin, cos))
         elif cos < 0:
-            rot = Rotation.from_rotvec(frame[2] * np.pi)
+            rot = _rotation().from_rotvec(frame[2] * np.pi)
         else:
-            rot = Rotation.identity()
+            rot = _rotation().identity()
         frame = rot.apply(frame)
     if clamp.roll:
-        frame = Rotation.from_rotvec(frame[0] * clamp.roll).apply(frame)
+        frame = _rotation().from_rotvec(frame[0] * clamp.roll).apply(frame)
     return frame
 
 
@@ -222,8 +228,8 @@ class ConstraintSystem:
                 if con.motion is not None:
                     held = held @ con.motion.matrix(time).T  # rows turned by the motion
                 if lam != 1.0 and not np.array_equal(held, t0):
-                    rot = Rotation.from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
-                    held = Rotation.from_rotvec(lam * rot.as_rotvec()).apply(t0)
+                    rot = _rotation().from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
+                    held = _rotation().from_rotvec(lam * rot.as_rotvec()).apply(t0)
                 if con.rotate is not None:
                     held = held @ con.rotate.matrix(lam).T  # rows turned by lam * angle
                 local = held @ t0.T  # held frame in reference components, rows

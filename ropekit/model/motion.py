@@ -5,17 +5,23 @@ section frame) and the position [m] of the held point, with their first and seco
 derivatives available through finite differences of smooth interpolants. Supports stay affine
 in the unknowns at every time (DESIGN.md): only the right-hand side and the held directions
 change with t.
+
+scipy.spatial.transform is imported where a rotation is made, not with the module: it takes
+0.2 s, which every command and every batch worker would pay.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial.transform import Rotation, RotationSpline, Slerp
 
 from ..errors import ModelError
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
 
 
 def _times(values, what: str) -> np.ndarray:
@@ -73,6 +79,8 @@ class Spin:
         return float(self._angle_table(t) - self._angle_table(self._t0))
 
     def rotation(self, t: float) -> Rotation:
+        from scipy.spatial.transform import Rotation
+
         return Rotation.from_rotvec(self.axis * self.angle(t))
 
     def matrix(self, t: float) -> np.ndarray:
@@ -121,6 +129,8 @@ class Keyframes:
             wxyz = np.asarray(self.rotations, dtype=float)
             if wxyz.shape != (len(t), 4) or not np.all(np.isfinite(wxyz)) or np.any(np.linalg.norm(wxyz, axis=1) < 1e-12):
                 raise ModelError(f"keyframe rotations must be {len(t)} non-zero quaternions [w, x, y, z]")
+            from scipy.spatial.transform import Rotation, RotationSpline, Slerp
+
             rots = Rotation.from_quat(wxyz[:, [1, 2, 3, 0]])
             interp = RotationSpline(t, rots) if self.interpolation == "smooth" else Slerp(t, rots)
             object.__setattr__(self, "rotations", wxyz)
@@ -131,6 +141,8 @@ class Keyframes:
 
     def rotation(self, t: float) -> Rotation:
         if self.rotations is None:
+            from scipy.spatial.transform import Rotation
+
             return Rotation.identity()
         return self._rotation_interp([self._clamp_time(t)])[0]
 

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial.transform import Rotation
 
 from ..errors import ConvergenceError, ModelError
 from ..model.model import Clamp, DistributedForce, Pin, PointForce, PointMoment
@@ -93,6 +92,8 @@ class Support:
 
     def held(self, lam: float) -> np.ndarray:
         """The held frame (rows, global) at load factor lam."""
+        from scipy.spatial.transform import Rotation  # on use: scipy.spatial takes 0.2 s to import
+
         frame = self.frame
         if self.full_frame is not None:
             turn = Rotation.from_matrix(self.full_frame.T @ self.frame)
