@@ -87,7 +87,8 @@ class DaskCluster:
     `local_workers` processes started for the batch and stopped after it. The workers need
     ropekit installed; they send each job's files back, so they need not share a file system."""
 
-    def __init__(self, scheduler: str | None = None, local_workers: int | None = None) -> None:
+    def __init__(self, scheduler: str | None = None, local_workers: int | None = None,
+                 connect_timeout: float = 10.0) -> None:
         if (scheduler is None) == (local_workers is None):
             raise ValueError("give a scheduler address or a number of local workers, not both or neither")
         if local_workers is not None and (isinstance(local_workers, bool) or not isinstance(local_workers, int)
@@ -95,6 +96,7 @@ class DaskCluster:
             raise ValueError(f"local_workers must be a whole number of at least 1, got {local_workers!r}")
         self.scheduler = scheduler
         self.local_workers = local_workers
+        self.connect_timeout = connect_timeout  # [s] to reach a running cluster's scheduler
 
     def describe(self) -> str:
         if self.scheduler is not None:
@@ -122,7 +124,7 @@ class DaskCluster:
     def _client(self, distributed):
         if self.scheduler is not None:
             try:
-                client = distributed.Client(self.scheduler, timeout="10s")
+                client = distributed.Client(self.scheduler, timeout=f"{self.connect_timeout}s")
             except (OSError, TimeoutError) as exc:
                 raise ExecutorError(f"cannot connect to the Dask scheduler at {self.scheduler}: {exc}") from None
             with client:

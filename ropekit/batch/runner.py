@@ -89,6 +89,7 @@ def run_batch(batch: Batch | str | os.PathLike, out_dir: str | os.PathLike | Non
     if (root / INDEX_JSON).exists() and not (resume or overwrite):
         raise BatchError(f"{root}: holds a batch already ({INDEX_JSON}); resume it (--resume) "
                          "or run every job again (--overwrite)")
+    created = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
     remove_temporary(root)
 
@@ -103,7 +104,6 @@ def run_batch(batch: Batch | str | os.PathLike, out_dir: str | os.PathLike | Non
     done = failed = 0
     written = time.perf_counter()
     try:
-        write_index(root, batch, list(rows.values()))
         calls = [(job.id, job.document, f"{batch.source} {job.id}") for job in todo]
         for job_id, outcome in executor.run(calls):
             rows[job_id] = store(root, jobs[job_id], outcome, batch.record)
@@ -117,7 +117,10 @@ def run_batch(batch: Batch | str | os.PathLike, out_dir: str | os.PathLike | Non
                 write_index(root, batch, list(rows.values()))
                 written = time.perf_counter()
     finally:
-        write_index(root, batch, list(rows.values()))  # an interrupted batch's index lists what finished
+        if done or skipped or not todo:
+            write_index(root, batch, list(rows.values()))  # an interrupted batch's index lists what finished
+        elif created and not any(root.iterdir()):
+            root.rmdir()  # nothing ran (a cluster that cannot be reached, an interrupt): leave nothing behind
     result = BatchResult(root, batch, list(rows.values()), done, skipped)
     emit({"event": "end", "completed": result.count(COMPLETED), "failed": result.count(FAILED),
           "pending": result.count(PENDING), "ran": done, "skipped": skipped, "elapsed": time.perf_counter() - start})

@@ -63,13 +63,23 @@ def job_files(folder: Path) -> dict[str, bytes]:
 
 
 def test_local_pool_and_dask_give_identical_results(tmp_path):
+    """The local pool, a LocalCluster started for the batch, and a running cluster reached by its
+    scheduler's address (started here, as a user's cluster would be) give the same index and files."""
+    import logging
+
+    from dask.distributed import LocalCluster
+
     batch = load_batch(beam_batch(tmp_path))
     pool = run_batch(batch, tmp_path / "pool", executor=LocalPool(2))
     dask = run_batch(batch, tmp_path / "dask", executor=DaskCluster(local_workers=2))
-    assert pool.ok and dask.ok and pool.ran == dask.ran == 8
-    assert rows_without_times(tmp_path / "pool") == rows_without_times(tmp_path / "dask")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        remote = run_batch(batch, tmp_path / "remote", executor=DaskCluster(scheduler=cluster.scheduler_address))
+    assert pool.ok and dask.ok and remote.ok and pool.ran == dask.ran == remote.ran == 8
+    assert rows_without_times(tmp_path / "pool") == rows_without_times(tmp_path / "dask") == \
+        rows_without_times(tmp_path / "remote")
     pool_files, dask_files = job_files(tmp_path / "pool"), job_files(tmp_path / "dask")
-    assert len(pool_files) == 8 * 3 and pool_files == dask_files  # result.npz, summary.json, scene.json
+    assert len(pool_files) == 8 * 3 and pool_files == dask_files == job_files(tmp_path / "remote")
     # the index holds each job's parameters and its tip position, and they are the run's own
     for row in json.loads((tmp_path / "pool" / INDEX_JSON).read_text())["rows"]:
         summary = json.loads((tmp_path / "pool" / row["folder"] / "summary.json").read_text())
@@ -164,3 +174,13 @@ def test_bad_arguments_exit_2(tmp_path, args, fragment):
     beam_batch(tmp_path)
     proc = ropekit("batch", "beams.toml", *args, cwd=tmp_path)
     assert proc.returncode == 2 and fragment in proc.stderr and not (tmp_path / "out").exists()
+
+
+def test_an_unreachable_cluster_leaves_nothing_behind(tmp_path):
+    """No scheduler at the address: one clear error, and no output folder (nothing ran)."""
+    from ropekit.batch import ExecutorError
+
+    batch = load_batch(beam_batch(tmp_path))
+    with pytest.raises(ExecutorError, match="cannot connect to the Dask scheduler at tcp://127.0.0.1:9"):
+        run_batch(batch, tmp_path / "out", executor=DaskCluster(scheduler="tcp://127.0.0.1:9", connect_timeout=1))
+    assert not (tmp_path / "out").exists()
