@@ -56,16 +56,20 @@ def load_run(folder: str | os.PathLike) -> Run:
     arrays = read_arrays(result_path)
     trajectory, extra = trajectory_from_arrays(scene.model, arrays, dynamic=scene.analysis.kind == "dynamic",
                                                source=str(result_path))
-    summary = None
-    if (folder / SUMMARY_FILE).is_file():
-        try:
-            summary = json.loads((folder / SUMMARY_FILE).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-            summary = None  # only informative; the result itself is complete
+    summary = read_summary(folder)
     if summary is not None:
         trajectory.status = summary.get("status", trajectory.status)
         trajectory.message = summary.get("message", trajectory.message)
     return Run(folder, scene, trajectory, summary, extra)
+
+
+def read_summary(folder: str | os.PathLike) -> dict | None:
+    """A run folder's summary.json, or None when there is none or it cannot be read (it is only
+    informative: the result itself is complete without it)."""
+    try:
+        return json.loads((Path(folder) / SUMMARY_FILE).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
 
 
 def read_arrays(path: str | os.PathLike) -> dict[str, np.ndarray]:

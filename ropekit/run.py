@@ -17,12 +17,12 @@ import json
 import math
 import os
 import time
-import uuid
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .atomic import write_bytes_atomic
 from .errors import ConvergenceError
 from .runlog import RUN_LOG, StepRecorder, log_scene
 from .scene.load import Scene
@@ -259,16 +259,5 @@ def dumps(data: Any, indent: int = 2) -> str:
 
 
 def write_json_atomic(path: str | os.PathLike, data: Any) -> None:
-    """The JSON of `data` (see dumps) to a temporary file in the target folder, then renamed into place."""
-    path = os.fspath(path)
-    text = dumps(data) + "\n"
-    # open(..., "x") rather than mkstemp: the file gets the usual permissions (umask), not 0600
-    tmp = os.path.join(os.path.dirname(os.path.abspath(path)), f".tmp-{os.getpid()}-{uuid.uuid4().hex}.json")
-    try:
-        with open(tmp, "x", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """The JSON of `data` (see dumps), written atomically (ropekit.atomic)."""
+    write_bytes_atomic(path, (dumps(data) + "\n").encode("utf-8"))

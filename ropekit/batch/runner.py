@@ -7,7 +7,6 @@ keep the index current.
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 import time
@@ -16,8 +15,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..errors import ResultError
-from ..result import load_run
-from ..run import SUMMARY_FILE
+from ..result import load_run, read_summary
 from ..scene.load import Scene, portable, read_toml
 from ..trajectory import Trajectory
 from .executors import DaskCluster, LocalPool
@@ -163,14 +161,8 @@ def _results(result: BatchResult, keep: bool) -> list[JobResult]:
             run = load_run(folder)
         except ResultError:
             run = None  # failed before its first step: no trajectory, perhaps a summary
-        summary = run.summary if run is not None else _summary(folder)
+        summary = run.summary if run is not None else read_summary(folder)
         out.append(JobResult(row["id"], row["status"], row["message"], row["wall_seconds"], summary,
                              run.trajectory if run is not None else None, folder if keep else None))
     return out
 
-
-def _summary(folder: Path) -> dict | None:
-    try:
-        return json.loads((folder / SUMMARY_FILE).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None

@@ -34,7 +34,6 @@ import json
 import math
 import numbers
 import os
-import tomllib
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -195,13 +194,7 @@ def _base_scene(head: Mapping, folder: Path, fail) -> dict:
         fail(("batch", "scene"), f"expected a scene file name, got {describe(name)}")
     path = folder / name
     try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-    except OSError as exc:
-        fail(("batch", "scene"), f"cannot read {str(path)!r}: {exc.strerror or exc}")
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        fail(("batch", "scene"), f"{str(path)!r} is not valid TOML: {exc}")
-    try:
+        doc = read_toml(path)  # names the file and what is wrong with it
         scene_from_dict(doc, source=str(path))
     except SceneError as exc:
         fail(("batch", "scene"), f"the base scene does not load: {exc}")

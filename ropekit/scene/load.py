@@ -352,11 +352,7 @@ class _Builder:
                 vertices, faces = cache.vertices[0], cache.faces
                 animation = (cache.times, cache.vertices) if len(cache.times) > 1 else None
             else:
-                file = Path(_folder(self.source)) / root["file"]
-                if not file.is_file():
-                    self.fail(path + ("root", "file"), f"no such mesh file: {str(file)!r}")
-                vertices, faces = MeshCollider.from_file(file, root["scale"], root["translation"],
-                                                         root["rotation"]).surface(1.0)
+                vertices, faces = self.mesh_file(root, path + ("root",)).surface(1.0)
         with self.at(path + ("motion",)):
             surface = RootSurface(vertices, faces, _motion(g["motion"]), animation=animation)
         if g["generate"] is not None:
@@ -426,11 +422,16 @@ class _Builder:
                 return Capsule(a=c["a"], b=c["b"], radius=c["radius"], friction=c["friction"])
             if kind == "box":
                 return Box(center=c["center"], size=c["size"], rotation=c["rotation"], friction=c["friction"])
+        return self.mesh_file(c, path, friction=c["friction"])
+
+    def mesh_file(self, c: dict, path: KeyPath, **kwargs) -> MeshCollider:
+        """The mesh of a table of _MESH_FILE keys (a mesh collider, a groom's root), read and
+        placed; its file resolves against the scene file's folder."""
         file = Path(_folder(self.source)) / c["file"]  # an absolute file name stays as it is
         with self.at(path + ("file",)):
             if not file.is_file():
                 raise ModelError(f"no such mesh file: {str(file)!r}")
-            return MeshCollider.from_file(file, c["scale"], c["translation"], c["rotation"], friction=c["friction"])
+            return MeshCollider.from_file(file, c["scale"], c["translation"], c["rotation"], **kwargs)
 
     def rod_named(self, name: str, path: KeyPath) -> Rod:
         if name not in self.rods:

@@ -1027,6 +1027,14 @@ OUTPUT = Table((
 _FRICTION = Field("friction", NON_NEGATIVE, None, "-",
                   "Coulomb coefficient with the rods (default: `[contact] friction`; dynamics only).")
 
+_MESH_FILE = (
+    Field("file", String(), unit="", doc="OBJ, STL or PLY file (relative to the scene file)."),
+    Field("scale", POSITIVE, 1.0, "-", "Uniform scale, applied first."),
+    Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
+    Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
+)
+"""A triangle mesh read from a file and placed: a mesh collider's and a groom root's keys."""
+
 COLLIDER = Tagged("kind", {
     "plane": Table((
         Field("point", Vector(), [0.0, 0.0, 0.0], "m", "A point of the plane."),
@@ -1050,13 +1058,7 @@ COLLIDER = Tagged("kind", {
         Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z]."),
         _FRICTION,
     ), doc="A solid box."),
-    "mesh": Table((
-        Field("file", String(), unit="", doc="OBJ, STL or PLY file (relative to the scene file)."),
-        Field("scale", POSITIVE, 1.0, "-", "Uniform scale, applied first."),
-        Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
-        Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
-        _FRICTION,
-    ), doc="A triangle surface read with trimesh."),
+    "mesh": Table((*_MESH_FILE, _FRICTION), doc="A triangle surface read with trimesh."),
 }, doc="Rigid obstacles, picked by `kind`. Static: they do not move.")
 
 CONTACT = Table((
@@ -1090,12 +1092,7 @@ GROOM_ROOT = Tagged("kind", {
         Field("center", Vector(), unit="m", doc="Centre."),
         Field("radius", POSITIVE, unit="m", doc="Radius."),
     ), doc="A sphere (a head), as an icosphere of 1280 triangles."),
-    "mesh": Table((
-        Field("file", String(), unit="", doc="OBJ, STL or PLY file (relative to the scene file)."),
-        Field("scale", POSITIVE, 1.0, "-", "Uniform scale, applied first."),
-        Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z], applied second."),
-        Field("translation", Vector(), [0.0, 0.0, 0.0], "m", "Translation, applied last."),
-    ), doc="A triangle surface read with trimesh."),
+    "mesh": Table(_MESH_FILE, doc="A triangle surface read with trimesh."),
     "usd": Table((
         Field("file", String(), unit="", doc="A USD file, relative to the scene file's folder."),
         Field("prim", String(), unit="", doc="Path of a Mesh prim in it; time-sampled points make it a point cache."),
