@@ -167,7 +167,6 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
     options' samples), with its probes, in one Trajectory.sample per rod and time sample."""
     view = kinematic_view(trajectory)  # positions and frames only: no inertia in the forces
     per_element = tubes.samples if tubes is not None else per_element
-    strands = {name for groom in trajectory.model.grooms for name in groom.rods}  # thinner than a pixel: lines only
     out = []
     for rod in trajectory.model.rods:
         s = sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed)
@@ -177,7 +176,7 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
         positions = np.stack([f.positions for f in fields])
         frames = np.stack([f.frames for f in fields])
         tube = None
-        if tubes is not None and rod.name not in strands:
+        if tubes is not None and rod.name not in trajectory.model.strands:  # strands: lines only
             tube = tube_topology(s, rod.length, rod.closed, section_profile(rod.section, tubes.sides))
         n = len(s)
         ends = [0] if rod.closed else [0, n - 1]

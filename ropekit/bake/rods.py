@@ -23,18 +23,20 @@ class BakedRod(NamedTuple):
     skin: Skin | None  # None unless options.skin
 
 
-def bake_rods(trajectory, options: BakeOptions, frames: Sequence[int] | None = None) -> list[BakedRod]:
+def bake_rods(trajectory, options: BakeOptions, frames: Sequence[int] | None = None,
+              strands: bool = True) -> list[BakedRod]:
     """Sample every rod of `trajectory` (in the time samples `frames`, default all) and build
     its tube and, with `options.skin`, its skin (not for the strands of a groom, which are
-    written as curves only)."""
-    strands = {name for groom in trajectory.model.grooms for name in groom.rods}
+    written as curves only); `strands=False` leaves the strands out altogether."""
     out = []
     for rod in trajectory.model.rods:
+        if not strands and rod.name in trajectory.model.strands:
+            continue
         samples = sample_rod(trajectory, rod.name, options.samples, frames)
         reference = rod.centerline.evaluate(samples.s)
         tube = tube_topology(samples.s, rod.length, rod.closed, section_profile(rod.section, options.sides))
         skin = None
-        if options.skin and rod.name not in strands:
+        if options.skin and rod.name not in trajectory.model.strands:
             joints = joint_samples(rod.elements, options.samples, rod.closed, options.joints)
             skin = rod_skin(tube.s, samples.s, joints, rod.length, rod.closed)
         out.append(BakedRod(rod.name, rod.section, samples, reference.positions, reference.frames, tube, skin))

@@ -244,6 +244,11 @@ class Model:
         return index
 
     @cached_property
+    def strands(self) -> frozenset[str]:
+        """The names of the rods that are strands of a groom."""
+        return frozenset(name for groom in self.grooms for name in groom.rods)
+
+    @cached_property
     def _rod_indices(self) -> dict[str, int]:
         return {r.name: i for i, r in enumerate(self.rods)}
 

@@ -49,9 +49,8 @@ def rod_geometry(trajectory, samples: Sequence[int], per_element: int = 4, sides
     (their distinct values)."""
     used = sorted({int(k) for k in samples})
     options = BakeOptions(samples=per_element, sides=sides, skin=False)
-    strands = {name for groom in trajectory.model.grooms for name in groom.rods}
     return [RodGeometry(rod.name, rod.samples, rod.tube, {k: i for i, k in enumerate(used)})
-            for rod in bake_rods(kinematic_view(trajectory), options, frames=used) if rod.name not in strands]
+            for rod in bake_rods(kinematic_view(trajectory), options, frames=used, strands=False)]
 
 
 class GroomGeometry(NamedTuple):
