@@ -128,18 +128,25 @@ class ConstraintSystem:
         self.model = model
         mesh = model.mesh
         items = []
-        for index, con in enumerate(model.constraints):
+
+        def located(rod: str, at) -> tuple[np.ndarray, np.ndarray]:
+            i = model.rod_index(rod)
+            return mesh.element_at(i, model.rods[i].arc_length(at))
+
+        # the operators at every constrained point from one evaluation (a groom has thousands)
+        at = mesh.points_in_parts(*(located(con.rod, con.at) for con in model.constraints))
+        joints = [con for con in model.constraints if isinstance(con, Joint)]
+        others = iter(mesh.points_in_parts(*(located(con.other, con.other_at) for con in joints)))
+        for index, (con, pts) in enumerate(zip(model.constraints, at)):
             tag = f"constraints[{index}] ({type(con).__name__.lower()} on {con.rod!r})"
             i = model.rod_index(con.rod)
             rod = model.rods[i]
-            pts = mesh.rod_points(i, rod.arc_length(con.at))
             node_dofs = other = None
             if isinstance(con, Fix):
                 node_dofs = mesh.node_dofs(i, rod.node_at(rod.arc_length(con.at)))
                 dofs = node_dofs[[DOF_NAMES.index(name) for name in con.values]]
             elif isinstance(con, Joint):
-                j = model.rod_index(con.other)
-                other = mesh.rod_points(j, model.rods[j].arc_length(con.other_at))
+                other = next(others)
                 dofs = np.concatenate([pts.dofs[0][np.any(pts.H[0] != 0, axis=0)],
                                        other.dofs[0][np.any(other.H[0] != 0, axis=0)]])
             else:

@@ -40,16 +40,17 @@ def point_forces(model) -> list[tuple[int, float, np.ndarray]]:
     return out
 
 
-def element_dead_loads(model) -> np.ndarray:
-    """Consistent element vectors (E, 14) [N, N m] of gravity, distributed and point forces."""
+def element_dead_loads(model, gravity_only: bool = False) -> np.ndarray:
+    """Consistent element vectors (E, 14) [N, N m] of gravity, distributed and point forces (of
+    gravity alone with `gravity_only`)."""
     mesh = model.mesh
     qp = mesh.quadrature
     nq = mesh.quadrature_weights.shape[1]
-    per_length = np.repeat(distributed_per_length(model), nq, axis=0)  # (E Q, 3)
-    local = np.einsum("nij,nj->ni", qp.frames, per_length)  # reference components
+    per_length = np.outer(mesh.mass_per_length, model.gravity) if gravity_only else distributed_per_length(model)
+    local = np.einsum("nij,nj->ni", qp.frames, np.repeat(per_length, nq, axis=0))  # reference components
     contrib = np.einsum("nci,nc->ni", qp.H, local) * mesh.quadrature_weights.reshape(-1, 1)
     fe = contrib.reshape(mesh.element_count, nq, 14).sum(axis=1)
-    for element, s, force in point_forces(model):
+    for element, s, force in () if gravity_only else point_forces(model):
         i = int(mesh.element_rod[element])
         pts = mesh.points([element], mesh.element_at(i, s)[1])
         fe[element] += pts.H[0].T @ (pts.frames[0] @ force)

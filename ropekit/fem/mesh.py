@@ -75,13 +75,7 @@ class Mesh:
         self.torsional_inertia = np.concatenate(spin)  # (E,) [kg m]
 
         xg, wg = gauss(QUADRATURE_ORDER)
-        e = np.repeat(np.arange(n_elems), len(xg))
-        xi = np.tile(xg, n_elems)
-        self.quadrature = self.points(e, xi)
         nq = len(xg)
-        self.quadrature_weights = (wg[None, :] * self.element_length[:, None])  # (E, Q) [m]
-        self.G = self.quadrature.G.reshape(n_elems, nq, 8, 14)
-        self.kq = self.quadrature.curvatures.reshape(n_elems, nq, 3)
         # every node's operators, taken in the element that starts there (an open rod's last
         # node in its last element)
         node_element, node_xi = [], []
@@ -90,11 +84,17 @@ class Mesh:
             local = np.minimum(np.arange(rod.node_count), rod.elements - 1)
             node_element.append(first + local)
             node_xi.append((np.arange(rod.node_count) > local).astype(float))
-        self.nodes = self.points(np.concatenate(node_element), np.concatenate(node_xi))
+        # quadrature points, nodes and element ends in one evaluation of the centerlines
+        self.quadrature, self.nodes, ends = self.points_in_parts(
+            (np.repeat(np.arange(n_elems), nq), np.tile(xg, n_elems)),
+            (np.concatenate(node_element), np.concatenate(node_xi)),
+            (np.arange(n_elems), np.ones(n_elems)))
+        self.quadrature_weights = (wg[None, :] * self.element_length[:, None])  # (E, Q) [m]
+        self.G = self.quadrature.G.reshape(n_elems, nq, 8, 14)
+        self.kq = self.quadrature.curvatures.reshape(n_elems, nq, 3)
         # frame charts (chart.py): a node's phi lives in its home element's chart
         self.node_home = self.nodes.element  # (N,)
         self.end_home = self.node_home[self.connectivity[:, 1]]  # (E,) home of each element's end node
-        ends = self.points(np.arange(n_elems), np.ones(n_elems))
         self.end_tangent = np.ascontiguousarray(ends.G[:, 0:3])  # (E, 3, 14): a = end_tangent q_e + e1
         # twist closed into rings: the closing element reads its end phi 2 pi turns higher
         self.end_offset = np.zeros(n_elems)
@@ -143,13 +143,21 @@ class Mesh:
         n = len(element)
         positions, frames = np.empty((n, 3)), np.empty((n, 3, 3))
         k, dk = np.empty((n, 3)), np.empty((n, 3))
-        for i, rod in enumerate(self.model.rods):
-            sel = self.element_rod[element] == i
-            if np.any(sel):
-                c = rod.centerline.evaluate(s[sel])
-                positions[sel], frames[sel], k[sel], dk[sel] = c
+        rod_of = self.element_rod[element]
+        order = np.argsort(rod_of, kind="stable")
+        for sel in np.split(order, np.flatnonzero(np.diff(rod_of[order])) + 1) if n else ():
+            c = self.model.rods[rod_of[sel[0]]].centerline.evaluate(s[sel])
+            positions[sel], frames[sel], k[sel], dk[sel] = c
         g, h = point_operator(xi, self.element_length[element], k, dk)
         return Points(element, xi, s, g, h, positions, frames, k, self.element_dofs[element])
+
+    def points_in_parts(self, *parts: tuple[np.ndarray, np.ndarray]) -> list[Points]:
+        """points() of several (element, xi) lists from one evaluation, split back."""
+        if not parts:
+            return []
+        whole = self.points(np.concatenate([e for e, _ in parts]), np.concatenate([xi for _, xi in parts]))
+        bounds = np.cumsum([0] + [len(e) for e, _ in parts])
+        return [Points(*(field[a:b] for field in whole)) for a, b in zip(bounds[:-1], bounds[1:])]
 
     def rod_points(self, rod_index: int, s) -> Points:
         """Operators at arc lengths s [m] of one rod."""

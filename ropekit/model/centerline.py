@@ -264,9 +264,10 @@ class Curve(Centerline):
         iz /= np.linalg.norm(iz, axis=1)[:, None]
         return np.stack([ix, np.cross(iz, ix), iz], axis=1)
 
-    def _curvatures(self, s):
-        h = 1e-6 * self.length
-        f, fp, fm = self._frames(s), self._frames(s + h), self._frames(s - h)
+    def _curvatures(self, frames: np.ndarray, h: float) -> np.ndarray:
+        """k (n, 3) from the frames (3, n, 3, 3) at s, s + h and s - h (Eq. 2a by central
+        differences)."""
+        f, fp, fm = frames
         d = (fp - fm) / (2.0 * h)  # d/ds of rows ix, iy, iz
         k1 = np.einsum("ij,ij->i", d[:, 1], f[:, 2])
         k2 = -np.einsum("ij,ij->i", d[:, 0], f[:, 2])
@@ -279,7 +280,14 @@ class Curve(Centerline):
             s_in = np.clip(s, 1e-4 * self.length, (1.0 - 1e-4) * self.length)
         else:
             s_in = s
-        h = 1e-4 * self.length
-        k = self._curvatures(s_in)
-        dk = (self._curvatures(s_in + h) - self._curvatures(s_in - h)) / (2.0 * h)
-        return self._spline(self._param(s)), self._frames(s), k, dk
+        h, hk = 1e-4 * self.length, 1e-6 * self.length
+        # the frames at s, and for k at s_in and s_in +- h (dk/ds) the frames at +- hk about
+        # each: one spline evaluation of all ten (a groom evaluates thousands of short curves,
+        # where numpy's per-call overhead is the cost)
+        centers = (s_in, s_in + h, s_in - h)
+        stencil = np.concatenate([s] + [c + d for c in centers for d in (0.0, hk, -hk)])
+        frames = self._frames(stencil)
+        at_s, stencils = frames[: len(s)], frames[len(s):].reshape(3, 3, len(s), 3, 3)
+        k, kp, km = (self._curvatures(f, hk) for f in stencils)
+        dk = (kp - km) / (2.0 * h)
+        return self._spline(self._param(s)), at_s, k, dk

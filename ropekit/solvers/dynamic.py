@@ -121,8 +121,7 @@ class DynamicSolver:
         mesh = model.mesh
         self.mass = BlockMatrix(element_mass(mesh), mesh.element_dofs, mesh.dof_count)
         self.alpha_m, self.alpha_f, self.beta, self.gamma = coefficients(settings)
-        grav = replace(model, loads=(), constraints=())
-        self.gravity_force = model.mesh.scatter(element_dead_loads(grav))
+        self.gravity_force = model.mesh.scatter(element_dead_loads(model, gravity_only=True))
         self.gravity_offset = self._gravity_offset()
         self.floor = residual_floor(mesh)
         self.anchoring = Anchoring(model) if settings.chart == "adaptive" else None
