@@ -31,13 +31,6 @@ def _rotation():
     return Rotation
 
 
-class Row(NamedTuple):
-    dofs: np.ndarray
-    coefficients: np.ndarray
-    value: float
-    source: str
-
-
 class Reduction(NamedTuple):
     """q = particular + basis @ y: every q of this form satisfies the constraints."""
 
@@ -66,19 +59,14 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
     return frame
 
 
-def _roll(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> float:
-    """roll_angle of one tangent a and section axis i2 with plain floats (this runs for every
-    clamp at every time step, where numpy's per-call overhead on 3-vectors dominates)."""
-    ax, ay, az = (float(x) for x in a)
-    px, py, pz = (float(x) for x in pole)
-    n = math.sqrt(ax * ax + ay * ay + az * az)
-    tx, ty, tz = ax / n, ay / n, az / n
-    cx, cy, cz = py * tz - pz * ty, pz * tx - px * tz, px * ty - py * tx  # p x i1
-    m = math.sqrt(cx * cx + cy * cy + cz * cz)
-    cx, cy, cz = cx / m, cy / m, cz / m
-    dx, dy, dz = ty * cz - tz * cy, tz * cx - tx * cz, tx * cy - ty * cx  # i1 x c2
-    bx, by, bz = (float(x) for x in i2)
-    return math.atan2(bx * dx + by * dy + bz * dz, bx * cx + by * cy + bz * cz)
+def _rolls(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> np.ndarray:
+    """roll_angle (m,) of tangents a (m, 3) and section axes i2 (m, 3) about poles (m, 3): the
+    angle of i2 from the chart's c1 = p x i1 / |p x i1| towards c2 = i1 x c1 (Eq. 4-5)."""
+    t = a / np.linalg.norm(a, axis=1)[:, None]
+    c1 = np.cross(pole, t)
+    c1 /= np.linalg.norm(c1, axis=1)[:, None]
+    c2 = np.cross(t, c1)
+    return np.arctan2(np.einsum("mi,mi->m", i2, c2), np.einsum("mi,mi->m", i2, c1))
 
 
 def _normals(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -108,6 +96,78 @@ class _Item(NamedTuple):
     held: np.ndarray | None  # a clamp's held frame at full load before any motion (rows, global)
 
 
+class Stack(NamedTuple):
+    """Blocks of constraint equations of one shape: matrix[b] @ q[dofs[b]] = values[b]."""
+
+    dofs: np.ndarray  # (m, k) global DOFs of each block
+    matrix: np.ndarray  # (m, r, k)
+    values: np.ndarray  # (m, r)
+    sources: list[str]  # (m,) the constraints of each block, for error messages
+
+
+class _Supports:
+    """Pins and clamps of one kind and motion, their rows evaluated for all at once (the roots
+    of a groom are thousands of clamps riding on one head): rows over each item's 14 element
+    DOFs, (m, 3 or 2 position rows [+ 3 frame rows], 14)."""
+
+    def __init__(self, items: list[_Item]) -> None:
+        first = items[0].constraint
+        self.clamp = isinstance(first, Clamp)
+        self.motion = first.motion
+        self.slide = getattr(first, "slide", None) is not None
+        self.rotates = [getattr(it.constraint, "rotate", None) for it in items]
+        self.tags = [it.tag for it in items]
+        pts = [it.points for it in items]
+        self.element = np.array([p.element[0] for p in pts])
+        self.dofs = np.array([p.dofs[0] for p in pts])  # (m, 14)
+        self.t0 = np.array([p.frames[0] for p in pts])  # (m, 3, 3)
+        self.r0 = np.array([p.positions[0] for p in pts])
+        self.H = np.array([p.H[0] for p in pts])  # (m, 3, 14)
+        self.Ga = np.array([p.G[0, 0:3] for p in pts])  # (m, 3, 14)
+        self.Gphi = np.array([p.G[0, 6] for p in pts])  # (m, 14)
+        self.base = np.array([p.positions[0] if it.constraint.position is None else it.constraint.position
+                              for p, it in zip(pts, items)], dtype=float)
+        if self.slide:  # the two global directions held, normal to each item's slide
+            self.normals = np.array([_normals(np.asarray(it.constraint.slide, dtype=float)) for it in items])
+        if self.clamp:
+            self.held = np.array([it.held for it in items])
+
+    def rows(self, lam: float, time: float, near: np.ndarray | None, chart) -> tuple[np.ndarray, np.ndarray]:
+        """(coefficients (m, r, 14), values (m, r)) at load factor lam and time [s]."""
+        target = self.base if self.motion is None else np.broadcast_to(self.motion.position(time, self.base),
+                                                                       self.base.shape)
+        move = lam * (target - self.r0)  # (m, 3) global
+        if self.slide:
+            coef = np.einsum("mij,mnj,mik->mnk", self.t0, self.normals, self.H)  # (T0 n) . d
+            value = np.einsum("mni,mi->mn", self.normals, move)
+        else:
+            coef, value = self.H, np.einsum("mij,mj->mi", self.t0, move)
+        if not self.clamp:
+            return coef, value
+        held = self.held
+        if self.motion is not None:
+            held = held @ self.motion.matrix(time).T  # rows turned by the motion
+        if lam != 1.0:
+            moved = np.array([not np.array_equal(h, t) for h, t in zip(held, self.t0)])
+            if moved.any():  # the rotation taking t0's rows to held's, scaled by lam
+                rot = _rotation().from_matrix(np.einsum("mji,mjk->mik", held[moved], self.t0[moved]))
+                turn = _rotation().from_rotvec(lam * rot.as_rotvec()).as_matrix()
+                held = held.copy()
+                held[moved] = np.einsum("mkj,mij->mki", self.t0[moved], turn)  # each row turned
+        if any(r is not None for r in self.rotates):
+            held = np.array([h if r is None else h @ r.matrix(lam).T for h, r in zip(held, self.rotates)])
+        local = np.einsum("mij,mkj->mik", held, self.t0)  # held frame in reference components, rows
+        # tangent direction: a . n = 0 for the two section axes of the held frame; roll by phi
+        tangent = np.einsum("mri,mik->mrk", local[:, 1:3], self.Ga)
+        phi = _rolls(local[:, 0], local[:, 1], chart.at(self.element))
+        if near is not None:
+            current = np.einsum("mk,mk->m", self.Gphi, near[self.dofs])
+            phi = phi + 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
+        coef = np.concatenate([coef, tangent, self.Gphi[:, None]], axis=1)
+        value = np.concatenate([value, -local[:, 1:3] @ G0[0:3], phi[:, None]], axis=1)
+        return coef, value
+
+
 class Carrier(NamedTuple):
     """A rigid motion that carries all the supports: `body` (a Spin or Keyframes) turns about and
     moves `origin` [m, global]."""
@@ -122,7 +182,13 @@ class Carrier(NamedTuple):
 
 
 class ConstraintSystem:
-    """The affine constraints of a model, evaluated at (load factor, time) and eliminated."""
+    """The affine constraints of a model, evaluated at (load factor, time) and eliminated.
+
+    Constraints that share DOFs form a block. A pin or clamp alone in its block (every root of
+    a groom, the ends of most ropes) is evaluated with the others of its kind and motion as one
+    array (_Supports) and its block solved in a batch (Stack); the other blocks (fixes, joints,
+    supports that share a node) are gathered row by row.
+    """
 
     def __init__(self, model) -> None:
         self.model = model
@@ -160,6 +226,7 @@ class ConstraintSystem:
         self.moving = any(getattr(it.constraint, "motion", None) is not None or
                           getattr(it.constraint, "rotate", None) is not None for it in items)
         self.blocks = self._blocks(mesh.dof_count)
+        self._group(self.blocks)
         self._cache: dict = {}
         self.carrier = self._common_carrier()
 
@@ -205,61 +272,79 @@ class ConstraintSystem:
                 groups.setdefault(find(int(it.dofs[0])), []).append(k)
         return [(np.unique(np.concatenate([self.items[k].dofs for k in ks])), ks) for ks in groups.values()]
 
-    def rows(self, lam: float, time: float = 0.0, near: np.ndarray | None = None,
-             chart=None) -> list[list[Row]]:
-        """Rows of every constraint at load factor lam and time [s] (for drivers), with held
-        rolls expressed in the frame chart `chart` (default: the reference chart).
+    def _group(self, blocks: list[tuple[np.ndarray, list[int]]]) -> None:
+        """Sort the items into _Supports (every pin and clamp) and the blocks into batches of
+        lone supports (one Stack per _Supports and column pattern) and the rest."""
+        keyed: dict[tuple, list[int]] = {}
+        for k, it in enumerate(self.items):
+            con = it.constraint
+            if isinstance(con, (Pin, Clamp)):
+                key = (type(con), getattr(con, "slide", None) is not None, id(con.motion))
+                keyed.setdefault(key, []).append(k)
+        self.supports = [_Supports([self.items[k] for k in ks]) for ks in keyed.values()]
+        self._support_of = {k: (g, j) for g, ks in enumerate(keyed.values()) for j, k in enumerate(ks)}
+        lone: dict[tuple, list[tuple[int, np.ndarray, np.ndarray]]] = {}
+        self._mixed = []
+        for dofs, members in blocks:
+            k = members[0]
+            if len(members) == 1 and k in self._support_of:
+                g, j = self._support_of[k]
+                element_dofs = self.items[k].points.dofs[0]
+                cols = np.flatnonzero(np.isin(element_dofs, dofs))
+                cols = cols[np.argsort(element_dofs[cols])]  # the block's DOFs in ascending order
+                lone.setdefault((g, tuple(cols)), []).append((j, element_dofs[cols]))
+            else:
+                self._mixed.append((dofs, members))
+        # per batch: its _Supports, the members' positions in it, their columns of the 14 element
+        # DOFs, and the block DOFs (m, k)
+        self._lone = [(g, np.array([j for j, _ in entries]), np.array(cols), np.array([d for _, d in entries]))
+                      for (g, cols), entries in lone.items()]
+
+    def stacks(self, lam: float, time: float = 0.0, near: np.ndarray | None = None, chart=None) -> list[Stack]:
+        """Every block's equations at load factor lam and time [s] (for drivers), with held rolls
+        expressed in the frame chart `chart` (default: the reference chart).
 
         A held roll angle is defined modulo 2 pi; with `near` (a state) it is taken on the
         branch closest to that state's phi, so a spinning support winds the rod instead of
         jumping back.
         """
         chart = chart if chart is not None else self.model.mesh.reference_chart
+        rows = [group.rows(lam, time, near, chart) for group in self.supports]
         out = []
-        for it in self.items:
-            con, pts, tag = it.constraint, it.points, it.tag
-            t0, r0, dofs = pts.frames[0], pts.positions[0], pts.dofs[0]
-            rows: list[Row] = []
-            if isinstance(con, (Pin, Clamp)):
-                target = r0 if con.position is None else np.asarray(con.position, dtype=float)
-                if con.motion is not None:
-                    target = con.motion.position(time, target)
-                if getattr(con, "slide", None) is None:
-                    d = t0 @ (lam * (target - r0))
-                    rows += [Row(dofs, pts.H[0, c], d[c], tag) for c in range(3)]
-                else:  # free along `slide`: hold the two global components normal to it
-                    for n in _normals(con.slide):
-                        rows.append(Row(dofs, (t0 @ n) @ pts.H[0], float(n @ (lam * (target - r0))), tag))
-            if isinstance(con, Clamp):
-                held = it.held
-                if con.motion is not None:
-                    held = held @ con.motion.matrix(time).T  # rows turned by the motion
-                if lam != 1.0 and not np.array_equal(held, t0):
-                    rot = _rotation().from_matrix(held.T @ t0)  # the rotation taking t0's rows to held's
-                    held = _rotation().from_rotvec(lam * rot.as_rotvec()).apply(t0)
-                if con.rotate is not None:
-                    held = held @ con.rotate.matrix(lam).T  # rows turned by lam * angle
-                local = held @ t0.T  # held frame in reference components, rows
-                g_a = pts.G[0, 0:3]
-                # tangent direction: a . n = 0 for the two section axes of the held frame
-                rows += [Row(dofs, n @ g_a, -float(n @ G0[0:3]), tag) for n in (local[1], local[2])]
-                phi = _roll(local[0], local[1], chart.at(pts.element)[0])
-                if near is not None:
-                    current = float(pts.G[0, 6] @ near[dofs])
-                    phi += 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
-                rows.append(Row(dofs, pts.G[0, 6], phi, tag))
-            if isinstance(con, Fix):
-                for name, value in con.values.items():
-                    k = DOF_NAMES.index(name)
-                    rows.append(Row(it.node_dofs[k: k + 1], np.ones(1), lam * float(value), tag))
-            if isinstance(con, Joint):
-                other = it.other
-                gap = other.positions[0] - r0
-                a, b = t0.T @ pts.H[0], other.frames[0].T @ other.H[0]
-                both = np.concatenate([dofs, other.dofs[0]])
-                rows += [Row(both, np.concatenate([a[c], -b[c]]), lam * gap[c], tag) for c in range(3)]
-            out.append(rows)
+        for g, members, cols, dofs in self._lone:
+            coef, value = rows[g]
+            tags = self.supports[g].tags
+            out.append(Stack(dofs, coef[members][:, :, cols], value[members], [tags[j] for j in members]))
+        for dofs, members in self._mixed:
+            where = {int(d): k for k, d in enumerate(dofs)}
+            block_rows = [r for k in members for r in self._item_rows(k, lam, rows)]
+            c = np.zeros((len(block_rows), len(dofs)))
+            for k, (row_dofs, coefficients, _) in enumerate(block_rows):
+                for d, coef in zip(row_dofs, coefficients):
+                    if coef != 0.0:
+                        c[k, where[int(d)]] += coef
+            rhs = np.array([value for _, _, value in block_rows])
+            sources = ", ".join(sorted({self.items[k].tag for k in members}))
+            out.append(Stack(dofs[None], c[None], rhs[None], [sources]))
         return out
+
+    def _item_rows(self, k: int, lam: float, support_rows) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """(DOFs, coefficients, value) of each row of item k."""
+        it = self.items[k]
+        con = it.constraint
+        if k in self._support_of:
+            g, j = self._support_of[k]
+            coef, value = support_rows[g]
+            return [(it.points.dofs[0], coef[j, r], float(value[j, r])) for r in range(coef.shape[1])]
+        if isinstance(con, Fix):
+            return [(it.node_dofs[DOF_NAMES.index(name):][:1], np.ones(1), lam * float(value))
+                    for name, value in con.values.items()]
+        # a joint: equal global positions of the two rods' points
+        pts, other = it.points, it.other
+        gap = other.positions[0] - pts.positions[0]
+        a, b = pts.frames[0].T @ pts.H[0], other.frames[0].T @ other.H[0]
+        both = np.concatenate([pts.dofs[0], other.dofs[0]])
+        return [(both, np.concatenate([a[c], -b[c]]), lam * gap[c]) for c in range(3)]
 
     def reduce(self, lam: float, time: float = 0.0, near: np.ndarray | None = None,
                chart=None) -> Reduction:
@@ -270,27 +355,12 @@ class ConstraintSystem:
         key = (lam, chart.key) if not self.moving else None
         if key is not None and key in self._cache:
             return self._cache[key]
-        red = self._reduce(self.rows(lam, time, near, chart))
+        red = self._reduce(self.stacks(lam, time, near, chart))
         if key is not None:
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = red
         return red
-
-    def _block_systems(self, rows_per_item: list[list[Row]]):
-        """Per block: (DOFs, dense C (rows x DOFs), c, the rows) of C q_S = c."""
-        out = []
-        for dofs, members in self.blocks:
-            where = {int(d): k for k, d in enumerate(dofs)}
-            block_rows = [r for k in members for r in rows_per_item[k]]
-            c = np.zeros((len(block_rows), len(dofs)))
-            rhs = np.array([r.value for r in block_rows])
-            for k, r in enumerate(block_rows):
-                for d, coef in zip(r.dofs, r.coefficients):
-                    if coef != 0.0:
-                        c[k, where[int(d)]] += coef
-            out.append((dofs, c, rhs, block_rows))
-        return out
 
     def consistent_rates(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, time: float,
                          chart=None, step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
@@ -303,50 +373,57 @@ class ConstraintSystem:
         is noise that grows as dt shrinks; this keeps it out of the next step.
         """
         v, a = v.copy(), a.copy()
-        now = self._block_systems(self.rows(1.0, time, q, chart))
+        now = self.stacks(1.0, time, q, chart)
         if not self.moving:
             before = after = now
         else:
-            before = self._block_systems(self.rows(1.0, time - step, q, chart))
-            after = self._block_systems(self.rows(1.0, time + step, q, chart))
-        for (dofs, c, rhs, _), (_, cm, rm, _), (_, cp, rp, _) in zip(now, before, after):
-            dc, drhs = (cp - cm) / (2 * step), (rp - rm) / (2 * step)
-            ddc, ddrhs = (cp - 2 * c + cm) / step**2, (rp - 2 * rhs + rm) / step**2
-            pinv = np.linalg.pinv(c, rcond=1e-10)
+            before = self.stacks(1.0, time - step, q, chart)
+            after = self.stacks(1.0, time + step, q, chart)
+        for st, sm, sp_ in zip(now, before, after):
+            c, rhs, dofs = st.matrix, st.values, st.dofs
+            dc, drhs = (sp_.matrix - sm.matrix) / (2 * step), (sp_.values - sm.values) / (2 * step)
+            ddc, ddrhs = (sp_.matrix - 2 * c + sm.matrix) / step**2, (sp_.values - 2 * rhs + sm.values) / step**2
+            pinv = np.linalg.pinv(c, rcond=1e-10)  # (m, k, r)
             qs, vs = q[dofs], v[dofs]
-            vs = vs + pinv @ (drhs - dc @ qs - c @ vs)
-            a[dofs] += pinv @ (ddrhs - ddc @ qs - 2.0 * dc @ vs - c @ a[dofs])
+            vs = vs + _apply(pinv, drhs - _apply(dc, qs) - _apply(c, vs))
+            a[dofs] += _apply(pinv, ddrhs - _apply(ddc, qs) - 2.0 * _apply(dc, vs) - _apply(c, a[dofs]))
             v[dofs] = vs
         return v, a
 
-    def _reduce(self, rows_per_item: list[list[Row]]) -> Reduction:
+    def _reduce(self, stacks: list[Stack]) -> Reduction:
         n = self.model.mesh.dof_count
         particular = np.zeros(n)
         constrained = np.zeros(n, dtype=bool)
         anchors, row_parts, value_parts, lengths = [], [], [], []
-        for dofs, c, rhs, block_rows in self._block_systems(rows_per_item):
-            u, sv, vt = np.linalg.svd(c)
-            rank = int(np.sum(sv > 1e-10 * sv[0])) if sv.size and sv[0] > 0 else 0
-            qs = vt[:rank].T @ ((u[:, :rank].T @ rhs) / sv[:rank])
-            if np.linalg.norm(c @ qs - rhs) > 1e-8 * (1.0 + np.linalg.norm(rhs)):
-                sources = sorted({r.source for r in block_rows})
-                raise ConstraintError(f"conflicting constraints: {', '.join(sources)}")
-            particular[dofs] = qs
-            constrained[dofs] = True
-            for vec in vt[rank:]:
-                keep = np.abs(vec) > 1e-14
-                anchors.append(int(dofs[0]))
-                row_parts.append(dofs[keep])
-                value_parts.append(vec[keep])
-                lengths.append(int(keep.sum()))
+        for st in stacks:
+            u, sv, vt = np.linalg.svd(st.matrix)  # (m, r, r), (m, min(r, k)), (m, k, k)
+            top = sv[:, :1] if sv.shape[1] else np.zeros((len(sv), 1))
+            rank = np.where(top[:, 0] > 0, np.sum(sv > 1e-10 * top, axis=1), 0)
+            for rk in np.unique(rank):
+                sel = np.flatnonzero(rank == rk)
+                dofs, c, rhs, v = st.dofs[sel], st.matrix[sel], st.values[sel], vt[sel]
+                qs = np.einsum("mik,mi->mk", v[:, :rk], np.einsum("mri,mr->mi", u[sel][:, :, :rk], rhs) / sv[sel][:, :rk])
+                misfit = np.linalg.norm(_apply(c, qs) - rhs, axis=1) > 1e-8 * (1.0 + np.linalg.norm(rhs, axis=1))
+                if misfit.any():
+                    raise ConstraintError(f"conflicting constraints: {st.sources[sel[np.argmax(misfit)]]}")
+                particular[dofs] = qs
+                constrained[dofs] = True
+                null = v[:, rk:]  # (m, k - rk, k), each row a basis column anchored at its first DOF
+                keep = np.abs(null) > 1e-14
+                anchors.append(np.repeat(dofs[:, 0], null.shape[1]))
+                row_parts.append(np.broadcast_to(dofs[:, None, :], null.shape)[keep])
+                value_parts.append(null[keep])
+                lengths.append(keep.sum(axis=2).ravel())
         # free DOFs are identity columns; every column is ordered by its first DOF so that the
         # reduced tangent keeps the band structure of the full one
         free = np.flatnonzero(~constrained)
-        order = np.argsort(np.concatenate([free, np.array(anchors, dtype=int)]), kind="stable")
+        anchors = np.concatenate([np.zeros(0, dtype=int)] + anchors).astype(int)
+        order = np.argsort(np.concatenate([free, anchors]), kind="stable")
         rank_of = np.empty(len(order), dtype=int)
         rank_of[order] = np.arange(len(order))
         row_index = np.concatenate([free] + row_parts).astype(int)
-        col_index = np.concatenate([rank_of[: len(free)], np.repeat(rank_of[len(free):], lengths)])
+        col_index = np.concatenate([rank_of[: len(free)],
+                                    np.repeat(rank_of[len(free):], np.concatenate([np.zeros(0, dtype=int)] + lengths))])
         values = np.concatenate([np.ones(len(free))] + value_parts)
         # CSR straight from the entries (unique, sorted by row then column): scipy's coordinate
         # path costs more than the whole SVD for a moving clamp, which is reduced every step
@@ -356,6 +433,11 @@ class ConstraintSystem:
         basis = sp.csr_matrix((values[entry], col_index[entry], indptr), shape=(n, len(order)))
         basis.has_sorted_indices = True
         return Reduction(basis, particular)
+
+
+def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """matrices[b] @ vectors[b] for stacks (m, r, k) and (m, k)."""
+    return np.einsum("mrk,mk->mr", matrices, vectors)
 
 
 def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None, chart=None) -> Reduction:

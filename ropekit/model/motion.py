@@ -188,7 +188,7 @@ class Riding:
 
     def position(self, t: float, rest: np.ndarray) -> np.ndarray:
         turn, origin = self._pose(t)
-        return origin + turn @ (np.asarray(rest, dtype=float) - self.origin)
+        return origin + (np.asarray(rest, dtype=float) - self.origin) @ turn.T  # rest (3,) or (n, 3)
 
     def _pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The body's rotation and the origin's position at t, kept for the last t asked: all the

@@ -23,9 +23,9 @@ import numpy as np
 
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
-from ..fem.loads import element_dead_loads
 from ..fem.blocks import BlockMatrix
 from ..fem.chart import CHARTS, Anchoring, Chart
+from ..fem.loads import element_dead_loads
 from ..fem.mass import element_mass
 from ..fem.rigid import moved_rigidly
 from ..trajectory import Trajectory
