@@ -19,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ConstraintError
+from .fem.element import roll_angle
 from .fem.shape import G0
 from .model.model import DOF_NAMES, Clamp, Fix, Joint, Pin
 from .model.motion import Riding, Spin
@@ -57,16 +58,6 @@ def _clamp_frame(clamp: Clamp, reference_frame: np.ndarray) -> np.ndarray:
     if clamp.roll:
         frame = _rotation().from_rotvec(frame[0] * clamp.roll).apply(frame)
     return frame
-
-
-def _rolls(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> np.ndarray:
-    """roll_angle (m,) of tangents a (m, 3) and section axes i2 (m, 3) about poles (m, 3): the
-    angle of i2 from the chart's c1 = p x i1 / |p x i1| towards c2 = i1 x c1 (Eq. 4-5)."""
-    t = a / np.linalg.norm(a, axis=1)[:, None]
-    c1 = np.cross(pole, t)
-    c1 /= np.linalg.norm(c1, axis=1)[:, None]
-    c2 = np.cross(t, c1)
-    return np.arctan2(np.einsum("mi,mi->m", i2, c2), np.einsum("mi,mi->m", i2, c1))
 
 
 def _normals(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,7 +150,7 @@ class _Supports:
         local = np.einsum("mij,mkj->mik", held, self.t0)  # held frame in reference components, rows
         # tangent direction: a . n = 0 for the two section axes of the held frame; roll by phi
         tangent = np.einsum("mri,mik->mrk", local[:, 1:3], self.Ga)
-        phi = _rolls(local[:, 0], local[:, 1], chart.at(self.element))
+        phi = roll_angle(local[:, 0], local[:, 1], chart.at(self.element))
         if near is not None:
             current = np.einsum("mk,mk->m", self.Gphi, near[self.dofs])
             phi = phi + 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))

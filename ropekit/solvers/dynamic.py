@@ -170,10 +170,13 @@ class DynamicSolver:
         q0, v0, a0, chart = state.q, state.v, state.a, state.chart
         t1 = state.t + dt
         reduction = reduce(self.model, 1.0, t1, near=q0, chart=chart)
-        damping = self.damping_matrix(q0, chart)
         predictor = q0 + dt * v0 + dt * dt * (0.5 - beta) * a0
         m_coef = (1.0 - am) / (beta * dt * dt)
         c_coef = (1.0 - af) * gamma / (beta * dt)
+        # mass-proportional damping joins the inertia (one product with M, one sum of blocks)
+        d = self.model.damping
+        alpha = d.alpha if d.active and d.beta == 0 else 0.0
+        damping = None if alpha else self.damping_matrix(q0, chart)
 
         def kinematics(x):
             a1 = (x - predictor) / (beta * dt * dt)
@@ -185,10 +188,10 @@ class DynamicSolver:
         def balance(x, with_tangent):
             a1, v1 = kinematics(x)
             qf = (1.0 - af) * x + af * q0
-            inertia = self.mass @ ((1.0 - am) * a1 + am * a0)
+            inertia = self.mass @ ((1.0 - am) * a1 + am * a0 + alpha * ((1.0 - af) * v1 + af * v0))
             if with_tangent:
                 r, k = self.problem.residual_and_tangent(qf, 1.0, chart)
-                k = self.mass.combine(m_coef, k, 1.0 - af)
+                k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af)
             else:
                 r, k = self.problem.residual(qf, 1.0, chart), None
             r = r + inertia
@@ -351,9 +354,7 @@ class DynamicSolver:
         frame = 1
         while frame <= n_frames:
             t_frame = frame / s.fps
-            h = min(dt, t_frame - state.t)
-            if t_frame - (state.t + h) < 1e-9 * h:
-                h = t_frame - state.t
+            h = landing_step(t_frame - state.t, dt)
             try:
                 new, info = self.step(state, h)
             except ConvergenceError as exc:
@@ -405,6 +406,14 @@ class DynamicSolver:
             branches=np.array([f.chart.branches for f in frames]),
             reanchors=self.reanchors,
         )
+
+
+def landing_step(remaining: float, dt: float) -> float:
+    """The step [s] towards a frame `remaining` seconds away: the fewest equal steps of at most
+    dt that land on it. Stepping by dt and then the remainder would leave a sliver of a step
+    when dt does not divide the frame, and a tiny Newmark step turns the solution's round-off
+    into large accelerations ((x - predictor) / (beta dt^2)) that make the next steps fail."""
+    return remaining / max(1, math.ceil(remaining / dt * (1.0 - 1e-9)))
 
 
 def error_estimate(beta: float, dt: float, a0: np.ndarray, a1: np.ndarray) -> np.ndarray:
