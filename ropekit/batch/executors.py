@@ -2,8 +2,10 @@
 
 Both run the same function, ropekit.batch.job.run_job, and yield (job id, Outcome) as jobs
 finish, in whatever order they finish. A job whose worker dies (killed, out of memory) yields a
-failed Outcome; it never stops the others. Each worker process runs one job at a time on one
-thread (numba, BLAS and OpenMP limited to one thread), so N workers use N cores.
+failed Outcome; it never stops the others. Each job runs on one thread: the local pool's workers
+start with numba, BLAS and OpenMP limited to one thread, and run_job caps numba's threads itself
+on a cluster's workers, which were started by someone else; so N single-threaded workers use N
+cores.
 
 dask.distributed is imported here only, and only when a Dask executor is asked for.
 """

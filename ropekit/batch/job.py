@@ -37,10 +37,17 @@ class Outcome:
     files: dict[str, bytes] = field(repr=False, default_factory=dict)
 
 
-def run_job(job_id: str, document: dict, source: str) -> Outcome:
+def run_job(job_id: str, document: dict, source: str, threads: int | None = 1) -> Outcome:
     """Run one scene document; never raises for a bad scene or a failed solve (the failure is the
-    outcome), only for an interrupt. `source` names the job in error messages."""
+    outcome), only for an interrupt. `source` names the job in error messages. `threads` caps the
+    compiled kernels' threads for this job (None: numba's default, all cores): a Dask worker runs
+    each job on one thread of its own, and kernels that also took every core would oversubscribe
+    a machine that runs one worker per core."""
     start = time.perf_counter()
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     with tempfile.TemporaryDirectory(prefix="ropekit-job-") as tmp:
         status, message = COMPLETED, ""
         try:
