@@ -43,6 +43,16 @@ def solve_banded(ab: np.ndarray, lower: int, upper: int, rhs: np.ndarray) -> np.
     return x
 
 
+def solve_banded_spd(ab: np.ndarray, upper: int, rhs: np.ndarray) -> np.ndarray | None:
+    """x with A x = rhs for a symmetric A in LAPACK banded layout (2 upper + 1, n), by banded
+    Cholesky (LAPACK pbsv on the upper band: a quarter of gbsv's work); None when A is not
+    positive definite."""
+    _, x, info = lapack.dpbsv(ab[: upper + 1], rhs, lower=0, overwrite_ab=False, overwrite_b=False)
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of pbsv")
+    return x if info == 0 else None
+
+
 def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
     """x with matrix @ x = rhs. Raises np.linalg.LinAlgError / RuntimeError when singular."""
     n = matrix.shape[0]
@@ -87,7 +97,15 @@ class ReducedSystem:
         if op.m == 0:
             return np.zeros(0)
         if isinstance(matrix, BlockMatrix) and op.banded and op.fits(matrix.extra):
-            return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)
+            ab = op.reduce_banded(matrix)
+            # element, mass and damping blocks are symmetric; loads and contact that are not come
+            # as extra entries. A symmetric tangent is positive definite in most dynamic steps
+            # and away from buckling, and then Cholesky solves it; else the LU does.
+            if matrix.extra is None and op.lower == op.upper:
+                x = solve_banded_spd(ab, op.upper, rhs)
+                if x is not None:
+                    return x
+            return solve_banded(ab, op.lower, op.upper, rhs)
         if self._zt is None:
             self._zt = self.basis.T.tocsr()
         full = matrix.tocsr() if isinstance(matrix, BlockMatrix) else matrix
