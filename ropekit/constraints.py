@@ -132,7 +132,7 @@ class _Supports:
             coef = np.einsum("mij,mnj,mik->mnk", self.t0, self.normals, self.H)  # (T0 n) . d
             value = np.einsum("mni,mi->mn", self.normals, move)
         else:
-            coef, value = self.H, np.einsum("mij,mj->mi", self.t0, move)
+            coef, value = self.H, _apply(self.t0, move)
         if not self.clamp:
             return coef, value
         held = self.held
@@ -147,12 +147,12 @@ class _Supports:
                 held[moved] = np.einsum("mkj,mij->mki", self.t0[moved], turn)  # each row turned
         if any(r is not None for r in self.rotates):
             held = np.array([h if r is None else h @ r.matrix(lam).T for h, r in zip(held, self.rotates)])
-        local = np.einsum("mij,mkj->mik", held, self.t0)  # held frame in reference components, rows
+        local = held @ self.t0.transpose(0, 2, 1)  # held frame in reference components, rows
         # tangent direction: a . n = 0 for the two section axes of the held frame; roll by phi
-        tangent = np.einsum("mri,mik->mrk", local[:, 1:3], self.Ga)
+        tangent = local[:, 1:3] @ self.Ga
         phi = roll_angle(local[:, 0], local[:, 1], chart.at(self.element))
         if near is not None:
-            current = np.einsum("mk,mk->m", self.Gphi, near[self.dofs])
+            current = np.sum(self.Gphi * near[self.dofs], axis=1)
             phi = phi + 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
         coef = np.concatenate([coef, tangent, self.Gphi[:, None]], axis=1)
         value = np.concatenate([value, -local[:, 1:3] @ G0[0:3], phi[:, None]], axis=1)
@@ -428,7 +428,7 @@ class ConstraintSystem:
 
 def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """matrices[b] @ vectors[b] for stacks (m, r, k) and (m, k)."""
-    return np.einsum("mrk,mk->mr", matrices, vectors)
+    return (matrices @ vectors[:, :, None])[:, :, 0]
 
 
 def reduce(model, lam: float, time: float = 0.0, near: np.ndarray | None = None, chart=None) -> Reduction:

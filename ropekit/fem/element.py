@@ -242,8 +242,23 @@ def section_frames(a: np.ndarray, phi: np.ndarray, pole: np.ndarray) -> np.ndarr
 
 def roll_angle(a: np.ndarray, i2: np.ndarray, pole: np.ndarray) -> np.ndarray:
     """The phi (n,) that turns î2 = normalize(p x a) onto the unit vector i2 (normal to a)."""
-    i1 = a / np.linalg.norm(a, axis=1)[:, None]
-    c2 = np.cross(pole, i1)
-    c2 /= np.linalg.norm(c2, axis=1)[:, None]
-    c3 = np.cross(i1, c2)
-    return np.arctan2(np.einsum("ij,ij->i", i2, c3), np.einsum("ij,ij->i", i2, c2))
+    out = np.empty(len(a))
+    _roll_angles(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(i2, dtype=float),
+                 np.ascontiguousarray(pole, dtype=float), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _roll_angles(a, i2, pole, out):
+    """roll_angle point by point (compiled: it runs for every clamp at every step, mostly on a
+    handful of points, where numpy's per-call cost is the whole cost)."""
+    c2, c3 = np.empty(3), np.empty(3)
+    for n in range(a.shape[0]):
+        _c2(pole[n], a[n], c2)
+        size = np.sqrt(a[n, 0] ** 2 + a[n, 1] ** 2 + a[n, 2] ** 2)
+        i1 = a[n] / size
+        c3[0] = i1[1] * c2[2] - i1[2] * c2[1]
+        c3[1] = i1[2] * c2[0] - i1[0] * c2[2]
+        c3[2] = i1[0] * c2[1] - i1[1] * c2[0]
+        out[n] = np.arctan2(i2[n, 0] * c3[0] + i2[n, 1] * c3[1] + i2[n, 2] * c3[2],
+                            i2[n, 0] * c2[0] + i2[n, 1] * c2[1] + i2[n, 2] * c2[2])
