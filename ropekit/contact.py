@@ -17,7 +17,14 @@ the elastic energy keeps contacts apart; the continuous collision check (`step_l
 every Newton step at the largest collision-free fraction, so no iterate ever passes through.
 Friction (dynamics only) is IPC's lagged, smoothed Coulomb friction: normal forces and tangent
 bases frozen at the start of each step, the force mu lambda along the slip above a slip speed
-and a stiff viscous drag below it. Colliders are static here (their motion is refused).
+and a stiff viscous drag below it.
+
+Colliders may move (keyframed or spinning rigid motions). Within a time step from t0 to t1 they
+travel from their pose at t0 to their pose at t1 along the same straight vertex paths as the
+rods' Newton steps: each step's collision check moves both, and the colliders advance by the
+fraction of the way the check allows (`begin_step`, `step_limit`), so a prop that pushes a rope
+pushes it through the barrier and never through the rope; Newton converges only once they have
+arrived (`arrived`). Friction acts on the slip relative to the collider's own velocity.
 """
 
 from __future__ import annotations
@@ -78,9 +85,6 @@ class ContactSystem:
         self.model = model
         settings = model.contact or ContactSettings()
         self.settings = settings
-        for collider in model.colliders:
-            if collider.motion is not None:
-                raise ModelError("animated colliders are not supported yet: give the collider no motion")
         mesh = model.mesh
         elements, xis, rod_of, edges = [], [], [], []
         count = 0
@@ -127,6 +131,7 @@ class ContactSystem:
                 faces.append(f + offset)
                 offset += len(v)
             faces = np.concatenate(faces)
+            self._collider_rest = [v for v, _ in surfaces]
             face_edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
             patch = np.concatenate([np.zeros(count), np.ones(offset - count)]).astype(np.int32)
             fixed = np.concatenate(verts)
@@ -146,6 +151,38 @@ class ContactSystem:
             self.parts.append(part)
         self._has_friction = any(np.any(part.mu > 0) for part in self.parts)
         self._friction = ipctk.FrictionPotential(settings.slip_speed)
+        self.moving = any(c.motion is not None for c in model.colliders)
+        self._path = None  # colliders' vertices (start, end) of the current time step, and how far along
+        self._along = 1.0
+        if self.moving:
+            self.place(0.0)
+
+    # ------------------------------------------------------------------ moving colliders
+    def _colliders_at(self, t: float) -> np.ndarray:
+        return np.concatenate([c.placed(v, t) for c, v in zip(self.model.colliders, self._collider_rest)])
+
+    def place(self, t: float) -> None:
+        """Put the colliders where their motions have them at time t [s]."""
+        if self.moving:
+            self.parts[0].fixed = self._colliders_at(t)
+            self._path, self._along = None, 1.0
+
+    def begin_step(self, t0: float, t1: float) -> None:
+        """Start a time step: the colliders at their pose of t0, to travel to that of t1 with the
+        rods' Newton steps (step_limit)."""
+        if self.moving:
+            start = self._colliders_at(t0)
+            self.parts[0].fixed = start
+            self._path, self._along = (start, self._colliders_at(t1)), 0.0
+
+    def arrived(self) -> bool:
+        """Whether the colliders have reached the end of the current step's travel."""
+        return self._along >= 1.0
+
+    def collider_velocity(self, dt: float) -> np.ndarray | None:
+        """The colliders' vertex velocities (n, 3) [m/s] over the current step, or None when
+        they do not move."""
+        return None if self._path is None else (self._path[1] - self._path[0]) / dt
 
     # ------------------------------------------------------------------ setup
     def _default_stiffness(self, pts) -> float:
@@ -273,11 +310,15 @@ class ContactSystem:
         n = 3 * len(velocity)
         g = np.zeros(n)
         h = None
+        moving = self.collider_velocity(dt)
         for part, tangential in zip(self.parts, lagged):
             if tangential is None:
                 continue
-            x = part.vertices(velocity) if not len(part.fixed) else np.asfortranarray(
-                np.vstack([velocity, np.zeros_like(part.fixed)]))
+            if not len(part.fixed):
+                x = part.vertices(velocity)
+            else:  # the slip is relative to the collider's own motion
+                other = np.zeros_like(part.fixed) if moving is None else moving
+                x = np.asfortranarray(np.vstack([velocity, other]))
             g += self._friction.gradient(tangential, part.mesh, x)[:n]
             if tangent:
                 hp = self._friction.hessian(tangential, part.mesh, x, ipctk.PSDProjectionMethod.CLAMP).tocsr()[:n, :n]
@@ -286,13 +327,24 @@ class ContactSystem:
 
     def step_limit(self, q: np.ndarray, dq: np.ndarray) -> float:
         """A fraction of the step q -> q + dq that keeps every gap open (conservative continuous
-        collision detection along the straight path: 90% of the time of impact), in [0, 1]."""
+        collision detection along the straight path: 90% of the time of impact), in [0, 1].
+
+        Moving colliders travel the rest of their way through the current time step along with
+        the rods, and are left at the fraction returned: the caller must take exactly that
+        fraction of dq (Newton does, before its line search)."""
         v0, v1 = self.vertices(q), self.vertices(q + dq)
+        travel = None if self._along >= 1.0 else self._path[1]
         alpha = 1.0
         for part in self.parts:
-            a = self._ipctk.compute_collision_free_stepsize(part.mesh, part.vertices(v0), part.vertices(v1),
-                                                            min_distance=part.dmin, narrow_phase_ccd=self._ccd)
+            x0 = part.vertices(v0)
+            x1 = part.vertices(v1) if travel is None or not len(part.fixed) else np.asfortranarray(np.vstack([v1, travel]))
+            a = self._ipctk.compute_collision_free_stepsize(part.mesh, x0, x1, min_distance=part.dmin,
+                                                            narrow_phase_ccd=self._ccd)
             alpha = min(alpha, float(a))
+        if travel is not None:
+            start, end = self._path
+            self._along = 1.0 if alpha >= 1.0 else self._along + alpha * (1.0 - self._along)
+            self.parts[0].fixed = end if self._along >= 1.0 else start + self._along * (end - start)
         return alpha
 
     def check(self, q: np.ndarray, where: str = "the start") -> None:

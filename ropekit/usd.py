@@ -13,7 +13,7 @@ Stage layout (see docs/bake.md):
           tube                      Mesh: the rest tube, bound to the skeleton
         tube                        Mesh: the tube with time-sampled points (point cache option)
       /World/Looks/<rod>            Material: UsdPreviewSurface
-      /World/colliders/<name>       Mesh: static collider geometry (write_static_mesh)
+      /World/colliders/<name>       Mesh: collider geometry (write_static_mesh), time-sampled when it moves
 
 Arrays go to USD through Vt.*Array.FromNumpy, never point by point.
 """
@@ -73,11 +73,13 @@ def prim_names(names: list[str]) -> dict[str, str]:
 
 
 def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, options: BakeOptions,
-                colliders: dict | None = None, grooms: Sequence = ()) -> None:
+                colliders: dict | None = None, grooms: Sequence = (), collider_motions: dict | None = None) -> None:
     """Write the baked `rods` to a new stage at `path` (.usda, .usdc or .usdz, by extension),
-    with optional static `colliders` (name -> trimesh.Trimesh, metres, Z up) and baked grooms
-    (bake.groom.BakedGroom). The file appears complete or not at all: it is written to a
-    temporary name in the target folder, then renamed."""
+    with optional `colliders` (name -> trimesh.Trimesh, metres, Z up) and baked grooms
+    (bake.groom.BakedGroom). A collider named in `collider_motions` (name -> vertices (V, 3) [m]
+    as a function of time [s], model.colliders.display_motions) gets time-sampled points at
+    every time code. The file appears complete or not at all: it is written to a temporary name
+    in the target folder, then renamed."""
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in STAGE_FORMATS:
@@ -89,7 +91,7 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
     folder = os.path.dirname(os.path.abspath(path))
     stem = os.path.splitext(os.path.basename(path))[0]
     texture = f"{stem}_stripes.png" if options.stripes else None
-    stage = _build(rods, timing, options, texture, colliders or {}, grooms)
+    stage = _build(rods, timing, options, texture, colliders or {}, grooms, collider_motions or {})
     work = tempfile.mkdtemp(dir=folder, prefix=f".tmp-{stem}-")
     try:
         layer_ext = "usdc" if ext == "usdz" else ext
@@ -124,7 +126,7 @@ def _umask() -> int:
 
 
 def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict,
-           grooms: Sequence = ()):
+           grooms: Sequence = (), collider_motions: dict | None = None):
     """The stage in memory: its metadata, each rod's prims and material, the grooms, the colliders."""
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
@@ -160,7 +162,13 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
         _groom(stage, Sdf.Path(GROOMS).AppendChild(groom_names[groom.name]), groom, codes, options)
     collider_names = prim_names(list(colliders))
     for name, mesh in colliders.items():
-        write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
+        prim = write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
+        if name in (collider_motions or {}):
+            points_attr, extent_attr = prim.GetPointsAttr(), prim.GetExtentAttr()
+            for code in codes:
+                p = space.points(collider_motions[name](code.GetValue() / timing.per_second))
+                points_attr.Set(_f3(p), code)
+                extent_attr.Set(_extent(p), code)
     return stage
 
 

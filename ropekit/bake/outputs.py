@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BakeError
-from ..model.colliders import display_meshes
+from ..model.colliders import display_meshes, display_motions
 from .options import BakeOptions
 from .groom import bake_grooms
 from .rods import bake_rods
@@ -18,16 +18,17 @@ from .tube import MESH_FORMATS, export_meshes, sweep, to_trimesh
 
 
 def bake_usd(trajectory, path: str | os.PathLike, options: BakeOptions = BakeOptions(), fps: float | None = None,
-             colliders: dict | None = None) -> None:
+             colliders: dict | None = None, collider_motions: dict | None = None) -> None:
     """Write `trajectory` as a USD stage at `path` (.usda, .usdc or .usdz). Time codes: seconds
     times `options.fps`, or else `fps` (a dynamic run's frame rate), or else the sample spacing;
     static results get one time code per load step. `colliders` (name -> trimesh.Trimesh) are
-    written as static meshes."""
+    written as meshes, time-sampled where `collider_motions` (name -> vertices as a function of
+    time [s]) moves them."""
     from ..usd import write_stage
 
     rods = bake_rods(trajectory, options)
     grooms, rods = bake_grooms(trajectory.model, rods, trajectory.time, options.curves)
-    write_stage(path, rods, timing(trajectory, options.fps or fps), options, colliders, grooms)
+    write_stage(path, rods, timing(trajectory, options.fps or fps), options, colliders, grooms, collider_motions)
 
 
 def bake_scene(folder: str | os.PathLike, scene, trajectory, options: BakeOptions | None = None,
@@ -36,8 +37,10 @@ def bake_scene(folder: str | os.PathLike, scene, trajectory, options: BakeOption
     (default FOLDER/<name>.<format>). Returns the path written."""
     options = scene.output.bake if options is None else options
     path = Path(folder) / f"{scene.output.usd_name}.{options.format}" if path is None else Path(path)
-    fps = scene.analysis.settings.fps if scene.analysis.kind == "dynamic" else None
-    bake_usd(trajectory, path, options, fps, display_meshes(scene.model))
+    dynamic = scene.analysis.kind == "dynamic"
+    fps = scene.analysis.settings.fps if dynamic else None
+    bake_usd(trajectory, path, options, fps, display_meshes(scene.model),
+             display_motions(scene.model) if dynamic else None)
     return path
 
 

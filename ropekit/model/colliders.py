@@ -4,7 +4,8 @@ Every collider becomes a triangle surface for the contact solver (contact.py): p
 square around the scene, spheres and capsules subdivided icospheres and capsules, boxes their 12
 triangles, meshes as read (OBJ, STL, PLY through trimesh). A collider may move rigidly with the
 same keyframed motion as a support (motion.Keyframes: positions of its reference point and
-rotations about it). Global coordinates [m] throughout.
+rotations about it), or spin about an axis through that point like a spinning support
+(motion.Spin). Global coordinates [m] throughout.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ModelError
-from .motion import Keyframes
+from .motion import Keyframes, Spin
 
 
 def _vec(value, what: str, nonzero: bool = False) -> np.ndarray:
@@ -44,16 +45,17 @@ def _friction(value) -> float:
 @dataclass(frozen=True, eq=False)
 class Collider:
     """Base: `friction` (Coulomb coefficient; None: the contact settings' default) and an
-    optional keyframed `motion` about `origin` (the point its keyframe positions move)."""
+    optional rigid `motion` about `origin` (the point its keyframe positions move and its
+    rotations turn about): Keyframes, or a Spin about an axis through `origin`."""
 
     friction: float | None = field(default=None, kw_only=True)
-    motion: Keyframes | None = field(default=None, kw_only=True)
+    motion: Keyframes | Spin | None = field(default=None, kw_only=True)
     name: str = field(default="", kw_only=True)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "friction", _friction(self.friction))
-        if self.motion is not None and not isinstance(self.motion, Keyframes):
-            raise ModelError("a collider's motion must be keyframes")
+        if self.motion is not None and not isinstance(self.motion, (Keyframes, Spin)):
+            raise ModelError("a collider's motion must be keyframes or a spin")
 
     @property
     def origin(self) -> np.ndarray:
@@ -272,18 +274,31 @@ class ContactSettings:
 
 def display_meshes(model, planes: bool = True) -> dict:
     """The model's colliders as triangle meshes to draw or bake (name -> trimesh.Trimesh, in
-    the order given; unnamed ones are "<kind>_<index>"). Planes become a square three times
-    the size of the rods' reference shapes and the other colliders, centred under them;
-    `planes=False` leaves them out (a preview draws its own ground grid)."""
+    the order given; unnamed ones are "<kind>_<index>"), where they are at rest (t = 0 of their
+    motion: see display_motions). Planes become a square three times the size of the rods'
+    reference shapes and the other colliders, centred under them; `planes=False` leaves them out
+    (a preview draws its own ground grid)."""
     import trimesh
 
+    return {name: trimesh.Trimesh(collider.placed(vertices, 0.0), faces, process=False)
+            for name, collider, vertices, faces in _displayed(model, planes)}
+
+
+def display_motions(model, planes: bool = True) -> dict:
+    """The moving colliders of display_meshes: name -> a function of time t [s] giving the
+    mesh's vertices (V, 3) [m] at t."""
+    return {name: (lambda t, c=collider, v=vertices: c.placed(v, t))
+            for name, collider, vertices, _ in _displayed(model, planes) if collider.motion is not None}
+
+
+def _displayed(model, planes: bool):
+    """(name, collider, rest vertices, faces) of every collider drawn."""
     if not model.colliders:
-        return {}
+        return
     solids = [c.surface(1.0)[0] for c in model.colliders if not isinstance(c, Plane)]
     points = np.vstack([r.centerline.evaluate(r.node_s).positions for r in model.rods] + solids)
     lower, upper = points.min(axis=0), points.max(axis=0)
     size = float(np.max(upper - lower)) or 1.0
-    meshes = {}
     for index, collider in enumerate(model.colliders):
         if isinstance(collider, Plane):
             if not planes:
@@ -294,6 +309,4 @@ def display_meshes(model, planes: bool = True) -> dict:
             vertices, faces = Plane(point=point, normal=collider.normal).surface(0.03 * size)
         else:
             vertices, faces = collider.surface(size)
-        name = collider.name or f"{type(collider).__name__.lower()}_{index}"
-        meshes[name] = trimesh.Trimesh(vertices, faces, process=False)
-    return meshes
+        yield collider.name or f"{type(collider).__name__.lower()}_{index}", collider, vertices, faces

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..bake.texture import png_bytes, stripe_image
 from ..errors import PreviewError
-from ..model.colliders import display_meshes
+from ..model.colliders import display_meshes, display_motions
 from . import framing
 from .geometry import FIELD_TITLES, SIGNED_FIELDS, field_range, groom_geometry, ground_grid, rod_geometry
 from .options import PreviewOptions
@@ -73,12 +73,13 @@ def cameras(options: PreviewOptions, box: framing.Bounds, count: int, mode: str)
 
 
 def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fps: float | None = None,
-                  colliders: dict | None = None) -> Iterator[Frame]:
+                  colliders: dict | None = None, collider_motions: dict | None = None) -> Iterator[Frame]:
     """Render the preview of `trajectory` frame by frame (one plotter for all of them).
     `run_fps`: a dynamic run's frame rate (the default movie rate). `colliders`: name -> a
-    static triangle mesh (anything with `vertices` (V, 3) [m] and `faces` (F, 3), e.g. a
-    trimesh.Trimesh), drawn grey; the framing contains the rods only."""
-    from .render import Renderer
+    triangle mesh (anything with `vertices` (V, 3) [m] and `faces` (F, 3), e.g. a
+    trimesh.Trimesh), drawn grey, and moved where `collider_motions` (name -> vertices as a
+    function of time [s]) moves it; the framing contains the rods only."""
+    from .render import COLLIDER_COLOR, Renderer
 
     plan = timeline(trajectory, options, run_fps)
     rods = rod_geometry(trajectory, plan.samples, options.samples, options.sides)
@@ -98,8 +99,14 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
         if options.grid:
             size = float(np.max(box.upper - box.lower))
             renderer.add_lines(*ground_grid(box.lower, box.upper, options.view_up, gap=0.05 * size))
-        for mesh in (colliders or {}).values():
-            renderer.add_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+        motions = collider_motions or {}
+        moving = []
+        for name, mesh in (colliders or {}).items():
+            if name in motions:
+                moving.append((renderer.add_surface(np.asarray(mesh.vertices), np.asarray(mesh.faces),
+                                                    color=COLLIDER_COLOR), motions[name]))
+            else:
+                renderer.add_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
         tubes = [renderer.add_tube(r.tube, options.color, stripe, field) for r in rods]
         # strands are thinner than a pixel: drawn as lines, with the root surface they grow on
         hair = [(renderer.add_strands(g.strands.shape[1], g.strands.shape[2]),
@@ -115,16 +122,20 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
                     k = groom.index[int(sample)]
                     renderer.update_points(lines, groom.strands[k].reshape(-1, 3))
                     renderer.update_points(surface, groom.surface[k])
+                for surface, placed in moving:
+                    renderer.update_points(surface, placed(float(trajectory.time[int(sample)])))
                 shown = sample
             renderer.set_camera(camera)
             yield Frame(index, int(sample), float(time), renderer.image(), camera)
 
 
 def write_preview(trajectory, folder: str | os.PathLike, options: PreviewOptions = PreviewOptions(),
-                  run_fps: float | None = None, colliders: dict | None = None, keep_images: bool = False) -> Preview:
+                  run_fps: float | None = None, colliders: dict | None = None, keep_images: bool = False,
+                  collider_motions: dict | None = None) -> Preview:
     """Render the preview of `trajectory` into `folder`: frame_NNNN.png (with options.frames)
     and preview.mp4 or preview.gif (options.movie; a still gets no movie). With `keep_images`
-    the PNG bytes of every frame come back too (for the run log)."""
+    the PNG bytes of every frame come back too (for the run log). `colliders` and
+    `collider_motions` as for render_frames."""
     from .movie import MovieWriter
 
     folder = Path(folder)
@@ -140,7 +151,7 @@ def write_preview(trajectory, folder: str | os.PathLike, options: PreviewOptions
     try:
         if movie_name is not None:
             movie = MovieWriter(tmp / movie_name, plan.fps)
-        for frame in render_frames(trajectory, options, run_fps, colliders):
+        for frame in render_frames(trajectory, options, run_fps, colliders, collider_motions):
             data = png_bytes(frame.image, PNG_LEVEL) if options.frames or keep_images else b""
             if options.frames:
                 name = f"frame_{frame.index:0{digits}d}.png"
@@ -170,7 +181,8 @@ def preview_scene(folder: str | os.PathLike, scene, trajectory, options: Preview
     path = Path(folder) / PREVIEW_DIR if path is None else Path(path)
     colliders = display_meshes(scene.model, planes=False)  # the ground grid stands in for planes
     if scene.analysis.kind == "dynamic":
-        return write_preview(trajectory, path, options, scene.analysis.settings.fps, colliders, keep_images)
+        return write_preview(trajectory, path, options, scene.analysis.settings.fps, colliders, keep_images,
+                             display_motions(scene.model, planes=False))
     options = options.with_changes(fps=options.fps or scene.output.bake.fps)
     return write_preview(trajectory, path, options, colliders=colliders, keep_images=keep_images)
 

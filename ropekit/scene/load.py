@@ -413,16 +413,18 @@ class _Builder:
     def collider(self, c: dict, path: KeyPath):
         """A collider of `[[colliders]]`; mesh files resolve against the scene file's folder."""
         kind = c["kind"]
+        with self.at(path + ("motion",)):
+            common = {"friction": c["friction"], "motion": _motion(c["motion"])}
         with self.at(path):
             if kind == "plane":
-                return Plane(point=c["point"], normal=c["normal"], friction=c["friction"])
+                return Plane(point=c["point"], normal=c["normal"], **common)
             if kind == "sphere":
-                return Sphere(center=c["center"], radius=c["radius"], friction=c["friction"])
+                return Sphere(center=c["center"], radius=c["radius"], **common)
             if kind == "capsule":
-                return Capsule(a=c["a"], b=c["b"], radius=c["radius"], friction=c["friction"])
+                return Capsule(a=c["a"], b=c["b"], radius=c["radius"], **common)
             if kind == "box":
-                return Box(center=c["center"], size=c["size"], rotation=c["rotation"], friction=c["friction"])
-        return self.mesh_file(c, path, friction=c["friction"])
+                return Box(center=c["center"], size=c["size"], rotation=c["rotation"], **common)
+        return self.mesh_file(c, path, **common)
 
     def mesh_file(self, c: dict, path: KeyPath, **kwargs) -> MeshCollider:
         """The mesh of a table of _MESH_FILE keys (a mesh collider, a groom's root), read and

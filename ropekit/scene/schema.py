@@ -1035,31 +1035,38 @@ _MESH_FILE = (
 )
 """A triangle mesh read from a file and placed: a mesh collider's and a groom root's keys."""
 
+_COLLIDER_MOTION = Field(
+    "motion", MOTION, None, "",
+    "Rigid motion over time (dynamics), about the collider's reference point (a plane's `point`, a sphere's "
+    "or box's `center`, a capsule's midpoint, a mesh's vertex mean): `keyframes` with `positions` of that point "
+    "and/or `rotations` about it, or a `spin` about an axis through it. It pushes the rods through the "
+    "barrier and never through them, and drags them by friction.")
+
 COLLIDER = Tagged("kind", {
     "plane": Table((
         Field("point", Vector(), [0.0, 0.0, 0.0], "m", "A point of the plane."),
         Field("normal", Vector(nonzero=True), [0.0, 0.0, 1.0], "-", "Outward normal: the solid lies behind it."),
-        _FRICTION,
+        _FRICTION, _COLLIDER_MOTION,
     ), doc="A solid half space (a floor)."),
     "sphere": Table((
         Field("center", Vector(), unit="m", doc="Centre."),
         Field("radius", POSITIVE, unit="m", doc="Radius."),
-        _FRICTION,
+        _FRICTION, _COLLIDER_MOTION,
     ), doc="A solid ball."),
     "capsule": Table((
         Field("a", Vector(), unit="m", doc="One end of the axis."),
         Field("b", Vector(), unit="m", doc="The other end."),
         Field("radius", POSITIVE, unit="m", doc="Radius about the axis."),
-        _FRICTION,
+        _FRICTION, _COLLIDER_MOTION,
     ), doc="All points within `radius` of the segment from `a` to `b`."),
     "box": Table((
         Field("center", Vector(), unit="m", doc="Centre."),
         Field("size", Vector(), unit="m", doc="Edge lengths [x, y, z] before the rotation."),
         Field("rotation", Quaternion(), [1.0, 0.0, 0.0, 0.0], "-", "Rotation [w, x, y, z]."),
-        _FRICTION,
+        _FRICTION, _COLLIDER_MOTION,
     ), doc="A solid box."),
-    "mesh": Table((*_MESH_FILE, _FRICTION), doc="A triangle surface read with trimesh."),
-}, doc="Rigid obstacles, picked by `kind`. Static: they do not move.")
+    "mesh": Table((*_MESH_FILE, _FRICTION, _COLLIDER_MOTION), doc="A triangle surface read with trimesh."),
+}, doc="Rigid obstacles, picked by `kind`; static, or moving rigidly with a `motion` (dynamics).")
 
 CONTACT = Table((
     Field("friction", NON_NEGATIVE, 0.0, "-", "Default Coulomb coefficient of every pair (dynamics only)."),

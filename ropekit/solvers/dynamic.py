@@ -183,7 +183,10 @@ class DynamicSolver:
             v1 = v0 + dt * ((1.0 - gamma) * a0 + gamma * a1)
             return a1, v1
 
-        friction = None if self.problem.contact is None else self.problem.contact.lag_friction(q0)
+        contact = self.problem.contact
+        if contact is not None:
+            contact.begin_step(state.t, t1)  # moving colliders set off from where they were at t0
+        friction = None if contact is None else contact.lag_friction(q0)
 
         def balance(x, with_tangent):
             a1, v1 = kinematics(x)
@@ -211,7 +214,6 @@ class DynamicSolver:
                     np.linalg.norm(self.mass @ v0) / dt,
                     0.0 if state.reaction is None else np.linalg.norm(state.reaction), 1e-300)
         guess = self.predict(state, t1)
-        contact = self.problem.contact
         if contact is not None:  # the guess must not pass through anything either
             free = contact.step_limit(q0, guess - q0)
             if free < 1.0:
@@ -221,6 +223,7 @@ class DynamicSolver:
             self.settings, lambda x: scale, where=f"t = {t1:.6g} s (dt = {dt:.3g} s)",
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
             step_limit=None if contact is None else contact.step_limit,
+            arrived=None if contact is None or not contact.moving else contact.arrived,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)
@@ -271,8 +274,9 @@ class DynamicSolver:
         work. Newmark conserves energy on linear problems and Rayleigh damping only removes it,
         so a gain means Newton found a spurious solution of a too-large nonlinear step.
         (Generalized-alpha is left out: its high modes may gain within a step before decaying.)"""
-        if self.problem.moments or self.settings.integrator != "newmark":
-            return  # point moments do work of no potential
+        contact = self.problem.contact
+        if self.problem.moments or self.settings.integrator != "newmark" or (contact is not None and contact.moving):
+            return  # point moments and moving colliders do work of no potential
         e_old, e_new = self.energies(old), self.energies(new)
         other = self.problem.dead - self.gravity_force
         gain = sum(e_new.values()) - sum(e_old.values()) - driver_work - other @ (new.q - old.q)

@@ -68,7 +68,7 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
-                  floor: float = 0.0, step_limit: Callable | None = None):
+                  floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
@@ -76,7 +76,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     `element_dofs` (E, 14) lets tangents given as element blocks be reduced without assembly.
     `floor` is the residual's round-off level (see `residual_floor`): a tolerance below it would
     never be met. `step_limit(q, dq)` (contact) gives a collision-free fraction of a step;
-    every step is cut to it before the line search.
+    every step is cut to it before the line search. `arrived()` (moving colliders, which travel
+    with the steps) must hold before Newton may stop.
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -99,7 +100,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         history.append(norm)
         if it >= 3 and norm > DIVERGENCE_LIMIT * history[0]:
             break  # diverging: fail now so the caller can cut its step
-        if norm <= max(settings.residual_tolerance * scale, floor):
+        there = arrived is None or arrived()
+        if there and norm <= max(settings.residual_tolerance * scale, floor):
             return q, {"iterations": it, "residuals": history, "residual_vector": r}
         if it == settings.max_iterations:
             break
@@ -120,7 +122,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             alpha, evaluated = 1.0, None
         q = q + alpha * dq
         if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
-                norm <= 1e3 * settings.residual_tolerance * scale:
+                norm <= 1e3 * settings.residual_tolerance * scale and (arrived is None or arrived()):
             r_final = evaluated[0] if evaluated is not None else residual(q)
             history.append(float(np.linalg.norm(system.project(r_final))))
             return q, {"iterations": it + 1, "residuals": history, "residual_vector": r_final}

@@ -54,6 +54,8 @@ class StaticProblem:
         self.dead = dead_load_vector(model)
         self.moments = MomentLoads(model)
         self.contact = model.contact_system  # None without contact
+        if self.contact is not None:
+            self.contact.place(0.0)  # statics, and the start of a run, see colliders where they are at t = 0
 
     def residual(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> np.ndarray:
         """Internal minus external force (ndof,) at q in `chart` (default: the reference
