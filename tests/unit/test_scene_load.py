@@ -493,6 +493,12 @@ BAD = [
             "kind": "keyframes", "times": [0, 1], "positions": [[0, 0, 0], [0, 0, 1]]}}),
          "constraints", r"conflicting constraints: constraints\[0\] \(clamp on 'rope'\), constraints\[1\]"),
     ]],
+    # a collider's motion is checked as a support's is
+    (lambda d: d.update(colliders=[{"kind": "sphere", "center": [0, 0, -1], "radius": 0.5, "motion": {
+        "kind": "keyframes", "times": [0, 1], "positions": [[0, 0, -1]]}}]), "colliders[0].motion.positions",
+     r"expected an array of at least 2 points"),
+    (lambda d: d.update(colliders=[{"kind": "box", "center": [0, 0, -1], "size": [1, 1, 1], "motion": {
+        "kind": "spin", "axis": [0, 0, 0], "omega0": 1}}]), "colliders[0].motion.axis", r"must be a non-zero vector"),
     (lambda d: d.update(analysis={"duration": 1.0}), "analysis.duration",
      r"is a key of a dynamic analysis: add kind = \"dynamic\""),
     (lambda d: d.update(analysis={"kind": "static", "start": "rest"}), "analysis.start", r"add kind = \"dynamic\""),
