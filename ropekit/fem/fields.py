@@ -15,6 +15,8 @@ point load is its left limit F(s-).
 
 from __future__ import annotations
 
+import hashlib
+
 from typing import NamedTuple
 
 import numpy as np
@@ -69,10 +71,28 @@ class FieldSampler:
         self._mass = None
         self._assembler = Assembler(self.mesh)
         self._points: dict = {}  # (rod, s bytes) -> Points: the same s are sampled in every time sample
+        self._inertia_points: dict = {}  # the same key -> the Gauss points between elements' starts and s
+        self._start: dict = {}  # digest of a state -> start_forces: a bake samples every rod of each state
 
     def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None,
                      chart=None) -> np.ndarray:
-        """Section force (E, 3) [N], global, at the first node of every element."""
+        """Section force (E, 3) [N], global, at the first node of every element (kept for the
+        last states asked: every rod of a state needs the same)."""
+        digest = hashlib.blake2b(np.ascontiguousarray(q, dtype=float).tobytes(), digest_size=16)
+        digest.update(np.float64(load_factor).tobytes())
+        if acceleration is not None:
+            digest.update(np.ascontiguousarray(acceleration, dtype=float).tobytes())
+        if chart is not None:
+            digest.update(chart.poles.tobytes())
+            digest.update(chart.branches.tobytes())
+        key = digest.digest()
+        if key not in self._start:
+            if len(self._start) >= 256:
+                self._start.clear()
+            self._start[key] = self._start_forces(q, load_factor, acceleration, chart)
+        return self._start[key]
+
+    def _start_forces(self, q, load_factor, acceleration, chart) -> np.ndarray:
         m = self.mesh
         residual = self._assembler.element_blocks(q, tangent=False, chart=chart)[1] - load_factor * self.dead
         if self.moments:
@@ -85,17 +105,22 @@ class FieldSampler:
         local = g_d + np.einsum("eij,ej->ei", self._start_skew, g_slope)
         return -np.einsum("eji,ej->ei", self._start_frames, local)
 
-    def inertia_integral(self, pts: Points, acceleration: np.ndarray) -> np.ndarray:
-        """int from the element's start to s of m r'' ds (n, 3) [N], global, by 5-point Gauss."""
+    def inertia_integral(self, pts: Points, acceleration: np.ndarray, sub: Points | None = None) -> np.ndarray:
+        """int from the element's start to s of m r'' ds (n, 3) [N], global, by 5-point Gauss
+        (`sub`: the Gauss points, from inertia_points)."""
         m = self.mesh
-        xg, wg = gauss(5)
+        _, wg = gauss(5)
         n = len(pts.s)
-        e = np.repeat(pts.element, 5)
-        sub = m.points(e, (pts.xi[:, None] * xg[None, :]).ravel())
+        sub = self.inertia_points(pts) if sub is None else sub
         accel = np.einsum("nij,nj->ni", sub.H, acceleration[sub.dofs])
         accel = np.einsum("nji,nj->ni", sub.frames, accel).reshape(n, 5, 3)
         length = (pts.xi * m.element_length[pts.element])[:, None]
         return m.mass_per_length[pts.element][:, None] * length * np.einsum("q,nqc->nc", wg, accel)
+
+    def inertia_points(self, pts: Points) -> Points:
+        """The 5 Gauss points between each point's element start and the point."""
+        xg, _ = gauss(5)
+        return self.mesh.points(np.repeat(pts.element, 5), (pts.xi[:, None] * xg[None, :]).ravel())
 
     def rod_points(self, rod_index: int, s: np.ndarray) -> Points:
         """The mesh's point operators at arc lengths s of a rod, kept for the last few s (they
@@ -125,7 +150,12 @@ class FieldSampler:
         force = self.start_forces(q, load_factor, acceleration, chart)[pts.element]
         force -= load_factor * along[:, None] * self.per_length[pts.element]
         if acceleration is not None:
-            force += self.inertia_integral(pts, acceleration)
+            key = (rod_index, s.tobytes())
+            if key not in self._inertia_points:
+                if len(self._inertia_points) >= 8:
+                    self._inertia_points.clear()
+                self._inertia_points[key] = self.inertia_points(pts)
+            force += self.inertia_integral(pts, acceleration, self._inertia_points[key])
         for element, s_load, value in self.point_forces:
             passed = (pts.element == element) & (s_load < pts.s)
             force[passed] -= load_factor * value

@@ -6,6 +6,8 @@ displacement COMPONENTS along the local reference frame (ix, iy, iz)(s) and prim
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 
@@ -62,7 +64,11 @@ G0 = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
 """The constant part g0 of z = G q_e + g0: the undeformed tangent a = e1."""
 
 
+@lru_cache(maxsize=16)
 def gauss(order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre points and weights on [0, 1]."""
+    """Gauss-Legendre points and weights on [0, 1] (read-only: shared by every caller)."""
     x, w = np.polynomial.legendre.leggauss(order)
-    return 0.5 * (x + 1.0), 0.5 * w
+    points, weights = 0.5 * (x + 1.0), 0.5 * w
+    points.setflags(write=False)
+    weights.setflags(write=False)
+    return points, weights
