@@ -243,15 +243,24 @@ class DynamicSolver:
         A linear extrapolation of a spinning rod leaves its circle by r (omega dt)^2 / 2, which
         the axial stiffness turns into a strain energy 10-100 times the rod's and a tangent
         that loses definiteness: Newton diverged on the rotor above dt = 1.5 ms. The turned
-        shape has the previous strain exactly and meets the clamp at t1. Neither adds the
-        velocity of the deformation or the acceleration: they carry Newmark's undamped
-        high-frequency noise into the guess (measured on the rotor: many failed steps, 3 to 5
-        instead of 2 iterations).
+        shape has the previous strain exactly and meets the clamp at t1. Under Newmark it does
+        not add the velocity of the deformation: that carries the undamped high-frequency noise
+        into the guess (measured on the rotor: 6,659 Newton iterations with the turned shape,
+        8,716 with its deformation velocity added). A dissipative integrator (generalized-alpha
+        with rho_inf < 1) damps that noise, and there the deformation's velocity is added,
+        carried along too (measured on 100 groom strands: 194 instead of 302 iterations).
         """
+        dt = t1 - state.t
         if self.carrier is None:
-            return state.q + (t1 - state.t) * state.v
-        turn, center_from, center_to = self.carrier.between(state.t, t1)
-        return moved_rigidly(self.model.mesh, state.chart, state.q, turn, center_from, center_to)
+            return state.q + dt * state.v
+        mesh, chart = self.model.mesh, state.chart
+        q = state.q
+        if self.settings.integrator == "generalized_alpha" and self.settings.rho_inf < 1.0:
+            # the velocity of the rigid motion itself, in the unknowns, by a forward difference
+            eps = 1e-6 * dt
+            rigid = (moved_rigidly(mesh, chart, q, *self.carrier.between(state.t, state.t + eps)) - q) / eps
+            q = q + dt * (state.v - rigid)
+        return moved_rigidly(mesh, chart, q, *self.carrier.between(state.t, t1))
 
     def reanchor(self, state: State) -> tuple[State, int]:
         """The state with its chart's conversions followed to it and, with the adaptive chart,
