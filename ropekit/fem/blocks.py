@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True)
@@ -23,6 +23,16 @@ def _block_matvec(blocks, dofs, x, out):
             for b in range(14):
                 acc += blocks[e, a, b] * x[dofs[e, b]]
             out[dofs[e, a]] += acc
+
+
+@njit(cache=True, parallel=True)
+def _scaled_sum(a, x, b, y, out):
+    """out = a x + b y over (E, 14, 14) blocks, in one pass (numpy makes two temporaries of a
+    groom's 20 MB of blocks)."""
+    for e in prange(x.shape[0]):
+        for i in range(14):
+            for j in range(14):
+                out[e, i, j] = a * x[e, i, j] + b * y[e, i, j]
 
 
 @njit(cache=True)
@@ -93,6 +103,10 @@ def _apply(indptr, indices, data, y, out):
         out[i] = acc
 
 
+PARALLEL_BLOCKS = 400
+"""From this many blocks on, sums of block matrices run compiled on every core."""
+
+
 class BlockMatrix:
     """sum_e P_e^T blocks[e] P_e + extra, over the element DOFs `dofs` (E, 14), size n x n."""
 
@@ -115,8 +129,12 @@ class BlockMatrix:
         total = None
         for e in extra:
             total = e.tocsr() if total is None else total + e.tocsr()
-        return BlockMatrix(scale * self.blocks + other_scale * other.blocks, self.dofs, self.shape[0],
-                           None if total is None else total.tocoo())
+        if len(self.blocks) < PARALLEL_BLOCKS:
+            blocks = scale * self.blocks + other_scale * other.blocks
+        else:
+            blocks = np.empty_like(self.blocks)
+            _scaled_sum(float(scale), self.blocks, float(other_scale), np.ascontiguousarray(other.blocks), blocks)
+        return BlockMatrix(blocks, self.dofs, self.shape[0], None if total is None else total.tocoo())
 
     def tocsr(self) -> sp.csr_matrix:
         n = self.shape[0]
