@@ -5,6 +5,8 @@ Channels, all at the simulation time (a static run's load step k at k / fps, as 
     /rods     foxglove.SceneUpdate      per sample: each rod's centerline as a line strip, and
                                         its tube as a triangle list when tubes are logged
                                         (not for the strands of grooms: lines only)
+    /colliders foxglove.SceneUpdate     the colliders as triangle lists: static ones once (at the
+                                        first sample, for the whole run), moving ones per sample
     /frames   foxglove.FrameTransforms  per sample: "world" -> "<rod>/start", "<rod>/end" and
                                         "<rod>/probe<i>" (the [output] probes), the section frame
     /solver   JSON, ropekit.SolverStep  per step: time, dt, Newton iterations and residual norms,
@@ -74,6 +76,7 @@ SOLVER_SCHEMA = {
 
 LINE_COLOR = (0.15, 0.15, 0.15, 1.0)
 TUBE_COLOR = (0.80, 0.55, 0.30, 1.0)
+COLLIDER_COLOR = (0.55, 0.58, 0.62, 1.0)  # the preview's collider grey
 
 
 class StepRecorder:
@@ -191,13 +194,16 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
 def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict] = (),
                   tubes: BakeOptions | None = None, samples: int = 4, probes: Sequence[Probe] = (),
                   images: Iterable[tuple[float, bytes]] = (), metadata: dict[str, str] | None = None,
-                  fps: float | None = None) -> Path:
+                  fps: float | None = None, colliders: dict | None = None,
+                  collider_motions: dict | None = None) -> Path:
     """Write the run log of `trajectory` to `path` (written under a temporary name, then renamed).
 
     `records`: a StepRecorder's records; `tubes`: bake options whose tube (samples, sides) goes
     into /rods as triangle lists (None: centerlines only, `samples` points per element);
     `probes`: points given a frame on /frames; `images`: (time [s], PNG bytes) for /preview;
-    `fps`: a dynamic run's frame rate, or the load steps per second of a static one.
+    `fps`: a dynamic run's frame rate, or the load steps per second of a static one;
+    `colliders` (name -> triangle mesh) go to /colliders, moved by `collider_motions` (name ->
+    vertices as a function of time [s], model.colliders.display_motions).
     """
     foxglove, messages, channels, mcap = _foxglove()
     path = Path(path)
@@ -215,6 +221,8 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
     writer = foxglove.open_mcap(tmp, context=context, writer_options=mcap.MCAPWriteOptions(compression_threads=0))
     try:
         rods_channel = channels.SceneUpdateChannel("/rods", context=context)
+        colliders_channel = channels.SceneUpdateChannel("/colliders", context=context) if colliders else None
+        motions = collider_motions or {}
         frames_channel = channels.FrameTransformsChannel("/frames", context=context)
         solver_channel = foxglove.Channel("/solver", schema=SOLVER_SCHEMA, context=context)
         preview_channel = channels.CompressedImageChannel("/preview", context=context)
@@ -229,6 +237,11 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
             rods_channel.log(messages.SceneUpdate(entities=[_entity(messages, rod, k, stamp) for rod in rods]),
                              log_time=ns)
             frames_channel.log(messages.FrameTransforms(transforms=_transforms(messages, rods, k, stamp)), log_time=ns)
+            if colliders_channel is not None:
+                shown = [_collider(messages, name, mesh, motions[name](float(t)) if name in motions else None, stamp)
+                         for name, mesh in colliders.items() if k == 0 or name in motions]
+                if shown:
+                    colliders_channel.log(messages.SceneUpdate(entities=shown), log_time=ns)
         while step is not None:
             solver_channel.log(step[1], log_time=_nanoseconds(step[0]))
             step = next(pending, None)
@@ -239,8 +252,9 @@ def write_run_log(path: str | os.PathLike, trajectory, *, records: Sequence[dict
         if metadata:
             writer.write_metadata(METADATA_NAME, {str(k): str(v) for k, v in metadata.items()})
         writer.close()
-        for channel in (rods_channel, frames_channel, solver_channel, preview_channel):
-            channel.close()
+        for channel in (rods_channel, frames_channel, solver_channel, preview_channel, colliders_channel):
+            if channel is not None:
+                channel.close()
         os.replace(tmp, path)
     except BaseException:
         writer.close()
@@ -264,6 +278,16 @@ def _entity(messages, rod: LoggedRod, k: int, stamp):
                                                         color=messages.Color(**dict(zip("rgba", TUBE_COLOR)))))
     return messages.SceneEntity(timestamp=stamp, frame_id=WORLD, id=rod.name, lines=[line], triangles=triangles,
                                 metadata=[messages.KeyValuePair(key="rod", value=rod.name)])
+
+
+def _collider(messages, name: str, mesh, vertices: np.ndarray | None, stamp):
+    """The SceneEntity of a collider: its triangles at `vertices` (default: the mesh's own)."""
+    points = np.asarray(mesh.vertices if vertices is None else vertices, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=int).ravel().tolist()
+    triangles = messages.TriangleListPrimitive(points=_points(messages, points), indices=faces,
+                                               color=messages.Color(**dict(zip("rgba", COLLIDER_COLOR))))
+    return messages.SceneEntity(timestamp=stamp, frame_id=WORLD, id=f"collider/{name}", triangles=[triangles],
+                                metadata=[messages.KeyValuePair(key="collider", value=name)])
 
 
 def _transforms(messages, rods: Sequence[LoggedRod], k: int, stamp) -> list:
@@ -402,10 +426,14 @@ def log_scene(folder: str | os.PathLike, scene, trajectory, records: Sequence[di
               images: Iterable[tuple[float, bytes]] = ()) -> Path:
     """FOLDER/run.mcap of a scene's run: tubes as the scene bakes them (with its [output.log]
     tubes), the scene's probes, and the "ropekit" metadata. Returns the path written."""
+    from .model.colliders import display_meshes, display_motions
+
     dynamic = scene.analysis.kind == "dynamic"
     bake = scene.output.bake
     return write_run_log(Path(folder) / RUN_LOG, trajectory, records=records,
                          tubes=bake if scene.output.mcap_tubes else None, samples=bake.samples,
                          probes=[Probe(p.rod, p.s) for p in scene.output.probes], images=images,
                          metadata=scene_metadata(scene, status, message, command),
-                         fps=scene.analysis.settings.fps if dynamic else bake.fps)
+                         fps=scene.analysis.settings.fps if dynamic else bake.fps,
+                         colliders=display_meshes(scene.model),
+                         collider_motions=display_motions(scene.model) if dynamic else None)

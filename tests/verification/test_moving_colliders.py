@@ -123,7 +123,11 @@ def test_moving_belt_drags_a_rope_as_coulomb_says():
 def test_moving_colliders_are_baked_with_time_samples(tmp_path):
     """A scene whose sphere moves by keyframes bakes the sphere with time-sampled points, read
     back with pxr: at every time code its vertices sit on the sphere about the keyframed centre
-    at that time (seconds = code / fps, linear keyframes), and the run log and preview run."""
+    at that time (seconds = code / fps, linear keyframes); the run log's /colliders, decoded with
+    the mcap reader, has the sphere at every sample on the same path (and the static floor once);
+    the preview renders every frame."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
     from pxr import Usd, UsdGeom
 
     from ropekit.run import run_scene
@@ -133,7 +137,7 @@ def test_moving_colliders_are_baked_with_time_samples(tmp_path):
         "materials": {"rubber": {"youngs_modulus": 1e7, "poisson_ratio": 0.4, "density": 1000}},
         "rods": {"rope": {"material": "rubber", "elements": 4, "section": {"shape": "circle", "diameter": 0.01},
                           "centerline": {"kind": "line", "start": [0, 0, 0.3], "end": [0.5, 0, 0.3]}}},
-        "colliders": [{"kind": "sphere", "center": [0.25, 0, 0.1], "radius": 0.1,
+        "colliders": [{"kind": "plane", "point": [0, 0, -0.1]}, {"kind": "sphere", "center": [0.25, 0, 0.1], "radius": 0.1,
                        "motion": {"kind": "keyframes", "times": [0, 0.1], "positions": [[0.25, 0, 0.1], [0.35, 0, 0.1]],
                                   "interpolation": "linear"}}],
         "analysis": {"kind": "dynamic", "duration": 0.1, "fps": 20, **IMPACT},
@@ -141,7 +145,7 @@ def test_moving_colliders_are_baked_with_time_samples(tmp_path):
     }
     run_scene(scene_from_dict(doc, source=str(tmp_path / "scene.toml")), tmp_path / "out")
     stage = Usd.Stage.Open(str(next((tmp_path / "out").glob("*.usdc"))))
-    ball = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/sphere_0"))
+    ball = UsdGeom.Mesh(stage.GetPrimAtPath("/World/colliders/sphere_1"))
     codes = ball.GetPointsAttr().GetTimeSamples()
     assert len(codes) == 3
     for code in codes:
@@ -149,3 +153,13 @@ def test_moving_colliders_are_baked_with_time_samples(tmp_path):
         points = np.array(ball.GetPointsAttr().Get(code))
         np.testing.assert_allclose(np.linalg.norm(points - centre, axis=1), 0.1, rtol=1e-6)
     assert len(list((tmp_path / "out" / "preview").glob("frame_*.png"))) == 3
+    with open(tmp_path / "out" / "run.mcap", "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        updates = [(m.log_time, d) for _, _, m, d in reader.iter_decoded_messages(topics=["/colliders"])]
+    assert [sorted(e.id for e in d.entities) for _, d in updates] == [["collider/plane_0", "collider/sphere_1"],
+                                                                       ["collider/sphere_1"], ["collider/sphere_1"]]
+    for log_time, update in updates:
+        sphere = next(e for e in update.entities if e.id == "collider/sphere_1")
+        points = np.array([[p.x, p.y, p.z] for p in sphere.triangles[0].points])
+        centre = np.array([0.25 + log_time * 1e-9, 0.0, 0.1])
+        np.testing.assert_allclose(np.linalg.norm(points - centre, axis=1), 0.1, rtol=1e-6)
