@@ -836,7 +836,8 @@ _DYNAMIC = Table((
           "Generalized-alpha's spectral radius at infinite frequency: 1 (the default) damps nothing, "
           "0 annihilates the highest modes in one step."),
     Field("adaptive", Boolean(), _DYNAMIC_DEFAULTS.adaptive, "-",
-          "Adapt the step to Newton's iteration count; false keeps `dt` (failed steps are still cut)."),
+          "Adapt the step to Newton's iteration count; false keeps `dt` (failed steps are still cut, and "
+          "the step grows back to `dt` by the growth factor 1.5 per accepted step)."),
     Field("start", Choice(STARTS), _DYNAMIC_DEFAULTS.start, "-",
           '`"rest"`: the reference shape at rest; `"static"`: static equilibrium under the loads and '
           'gravity, at rest; `"velocity"`: the reference shape moving at `initial_velocity`.'),

@@ -391,7 +391,10 @@ class DynamicSolver:
                 factor = min(step_factor(info["iterations"], s), self.error_factor(state, new, h))
                 dt = float(np.clip(dt * factor, s.dt_min, s.max_step))
             else:
-                dt = min(s.dt, s.max_step)  # a cut step does not shrink the rest of the run
+                # after a cut, back to the fixed step by the growth factor: stepping straight back
+                # to it where a stretch of the run needs shorter steps fails again at every step
+                # (measured: 8 cuts per accepted step on a tight-curled groom in a fast turn)
+                dt = min(s.dt, s.max_step, dt * s.growth)
             state = new
             if abs(state.t - t_frame) <= 1e-9 * max(h, 1e-12):
                 state.t = t_frame
