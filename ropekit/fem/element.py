@@ -254,11 +254,24 @@ def _roll_angles(a, i2, pole, out):
     handful of points, where numpy's per-call cost is the whole cost)."""
     c2, c3 = np.empty(3), np.empty(3)
     for n in range(a.shape[0]):
-        _c2(pole[n], a[n], c2)
-        size = np.sqrt(a[n, 0] ** 2 + a[n, 1] ** 2 + a[n, 2] ** 2)
-        i1 = a[n] / size
-        c3[0] = i1[1] * c2[2] - i1[2] * c2[1]
-        c3[1] = i1[2] * c2[0] - i1[0] * c2[2]
-        c3[2] = i1[0] * c2[1] - i1[1] * c2[0]
-        out[n] = np.arctan2(i2[n, 0] * c3[0] + i2[n, 1] * c3[1] + i2[n, 2] * c3[2],
-                            i2[n, 0] * c2[0] + i2[n, 1] * c2[1] + i2[n, 2] * c2[2])
+        out[n] = roll_of(a[n], i2[n], pole[n], c2, c3)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def section_axes(a, p, c2, c3):
+    """c2 = normalize(p x a), c3 = normalize(a) x c2 (Eq. 4: the chart's section axes before
+    the roll), written in place."""
+    _c2(p, a, c2)
+    size = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    t0, t1, t2 = a[0] / size, a[1] / size, a[2] / size
+    c3[0] = t1 * c2[2] - t2 * c2[1]
+    c3[1] = t2 * c2[0] - t0 * c2[2]
+    c3[2] = t0 * c2[1] - t1 * c2[0]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def roll_of(a, i2, p, c2, c3):
+    """The roll (roll_angle) of one tangent a (3,) and section axis i2 (3,) about pole p;
+    c2, c3 (3,) are scratch."""
+    section_axes(a, p, c2, c3)
+    return np.arctan2(i2[0] * c3[0] + i2[1] * c3[1] + i2[2] * c3[2], i2[0] * c2[0] + i2[1] * c2[1] + i2[2] * c2[2])

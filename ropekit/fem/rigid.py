@@ -15,16 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True, error_model="numpy")
-def _axes(a, p, c2, c3):
-    """c2 = normalize(p x a), c3 = normalize(a) x c2 (Eq. 4), written in place."""
-    size = math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2)
-    t0, t1, t2 = a[0] / size, a[1] / size, a[2] / size
-    x, y, z = p[1] * t2 - p[2] * t1, p[2] * t0 - p[0] * t2, p[0] * t1 - p[1] * t0
-    m = math.sqrt(x * x + y * y + z * z)
-    c2[0], c2[1], c2[2] = x / m, y / m, z / m
-    c3[0], c3[1], c3[2] = t1 * c2[2] - t2 * c2[1], t2 * c2[0] - t0 * c2[2], t0 * c2[1] - t1 * c2[0]
+from .element import roll_of, section_axes
 
 
 @njit(cache=True, error_model="numpy")
@@ -43,7 +34,7 @@ def _moved(q, positions, frames, curvatures, poles, rotation, c0, c1, out):
         a[0] = 1.0 + q[base + 3] + k[1] * d2 - k[2] * d1
         a[1] = q[base + 4] + k[2] * d0 - k[0] * d2
         a[2] = q[base + 5] + k[0] * d1 - k[1] * d0
-        _axes(a, p, c2, c3)
+        section_axes(a, p, c2, c3)
         cos, sin = math.cos(phi), math.sin(phi)
         for i in range(3):
             i2[i] = cos * c2[i] + sin * c3[i]
@@ -69,9 +60,7 @@ def _moved(q, positions, frames, curvatures, poles, rotation, c0, c1, out):
         out[base + 3] = a_new[0] - 1.0 - (k[1] * d_new[2] - k[2] * d_new[1])
         out[base + 4] = a_new[1] - (k[2] * d_new[0] - k[0] * d_new[2])
         out[base + 5] = a_new[2] - (k[0] * d_new[1] - k[1] * d_new[0])
-        _axes(a_new, p, c2, c3)
-        roll = math.atan2(i2_new[0] * c3[0] + i2_new[1] * c3[1] + i2_new[2] * c3[2],
-                          i2_new[0] * c2[0] + i2_new[1] * c2[1] + i2_new[2] * c2[2])
+        roll = roll_of(a_new, i2_new, p, c2, c3)
         # on the branch nearest the old phi: a turning support winds the rod continuously
         out[base + 6] = phi + (roll - phi + math.pi) % (2.0 * math.pi) - math.pi
 
