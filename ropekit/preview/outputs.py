@@ -79,7 +79,7 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
     triangle mesh (anything with `vertices` (V, 3) [m] and `faces` (F, 3), e.g. a
     trimesh.Trimesh), drawn grey, and moved where `collider_motions` (name -> vertices as a
     function of time [s]) moves it; the framing contains the rods only."""
-    from .render import COLLIDER_COLOR, Renderer
+    from .render import SKIN_COLOR, Renderer
 
     plan = timeline(trajectory, options, run_fps)
     rods = rod_geometry(trajectory, plan.samples, options.samples, options.sides)
@@ -102,15 +102,13 @@ def render_frames(trajectory, options: PreviewOptions = PreviewOptions(), run_fp
         motions = collider_motions or {}
         moving = []
         for name, mesh in (colliders or {}).items():
+            drawn = renderer.add_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
             if name in motions:
-                moving.append((renderer.add_surface(np.asarray(mesh.vertices), np.asarray(mesh.faces),
-                                                    color=COLLIDER_COLOR), motions[name]))
-            else:
-                renderer.add_mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+                moving.append((drawn, motions[name]))
         tubes = [renderer.add_tube(r.tube, options.color, stripe, field) for r in rods]
         # strands are thinner than a pixel: drawn as lines, with the root surface they grow on
         hair = [(renderer.add_strands(g.strands.shape[1], g.strands.shape[2]),
-                 renderer.add_surface(g.surface[0], g.faces)) for g in grooms]
+                 renderer.add_mesh(g.surface[0], g.faces, color=SKIN_COLOR)) for g in grooms]
         shown = None
         for index, (sample, time, camera) in enumerate(zip(plan.samples, plan.times, views)):
             if sample != shown:  # a still, a turntable or a slowed-down run repeats samples

@@ -131,10 +131,12 @@ class Renderer:
         self.plotter.add_mesh(pv.PolyData(np.asarray(points, dtype=float), lines=cells), color=tuple(color),
                               lighting=False, line_width=float(self.factor), reset_camera=False)
 
-    def add_mesh(self, vertices: np.ndarray, triangles: np.ndarray, color=COLLIDER_COLOR) -> None:
-        """A static triangle mesh: vertices (V, 3) [m], triangles (F, 3) (a collider)."""
+    def add_mesh(self, vertices: np.ndarray, triangles: np.ndarray, color=COLLIDER_COLOR):
+        """A triangle mesh: vertices (V, 3) [m], triangles (F, 3) (a collider, a groom's root
+        surface); returns it, for `update_points` when it moves."""
         mesh = self._pv.PolyData.from_regular_faces(np.asarray(vertices, dtype=float), np.asarray(triangles))
         self.plotter.add_mesh(mesh, color=tuple(color), smooth_shading=False, reset_camera=False)
+        return mesh
 
     def add_strands(self, count: int, points_per_strand: int, color=HAIR_COLOR, width_px: float = 1.5):
         """`count` polylines of `points_per_strand` points each (a groom's strands), lit as lines
@@ -147,15 +149,9 @@ class Renderer:
                               reset_camera=False)
         return mesh
 
-    def add_surface(self, vertices: np.ndarray, triangles: np.ndarray, color=SKIN_COLOR):
-        """A triangle mesh whose vertices move (a groom's root surface); placed by `update_points`."""
-        mesh = self._pv.PolyData.from_regular_faces(np.asarray(vertices, dtype=float), np.asarray(triangles))
-        self.plotter.add_mesh(mesh, color=tuple(color), smooth_shading=False, reset_camera=False)
-        return mesh
-
     @staticmethod
     def update_points(mesh, points: np.ndarray) -> None:
-        """New vertex positions (V, 3) for a mesh of add_strands or add_surface."""
+        """New vertex positions (V, 3) for a mesh of add_strands or add_mesh."""
         mesh.points[:] = points
         mesh.GetPoints().Modified()
 
