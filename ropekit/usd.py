@@ -164,12 +164,18 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
     for name, mesh in colliders.items():
         prim = write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
         if name in (collider_motions or {}):
-            points_attr, extent_attr = prim.GetPointsAttr(), prim.GetExtentAttr()
-            for code in codes:
-                p = space.points(collider_motions[name](code.GetValue() / timing.per_second))
-                points_attr.Set(_f3(p), code)
-                extent_attr.Set(_extent(p), code)
+            placed = collider_motions[name]
+            _time_sampled_points(prim, lambda k: placed(codes[k].GetValue() / timing.per_second), codes, space)
     return stage
+
+
+def _time_sampled_points(mesh, points_at, codes, space: Space) -> None:
+    """Time samples of a Mesh prim's points and extent: `points_at(k)` (V, 3) [m] at code k."""
+    points_attr, extent_attr = mesh.GetPointsAttr(), mesh.GetExtentAttr()
+    for k, code in enumerate(codes):
+        p = space.points(points_at(k))
+        points_attr.Set(_f3(p), code)
+        extent_attr.Set(_extent(p), code)
 
 
 def _f3(values: np.ndarray):
@@ -231,7 +237,7 @@ def _groom(stage, path, groom, codes, options: BakeOptions) -> None:
     """A groom as GROOM/strands (one BasisCurves prim, every strand a curve), GROOM/render (the
     render strands, when there are any) and GROOM/root (the root surface, time-sampled when it
     moves); widths per vertex."""
-    from pxr import Gf, Usd, UsdGeom, Vt
+    from pxr import Gf, UsdGeom, Vt
 
     space = options.space
     for parent in reversed(path.GetParentPath().GetPrefixes()):
@@ -242,18 +248,10 @@ def _groom(stage, path, groom, codes, options: BakeOptions) -> None:
     _curve_set(stage, path.AppendChild("strands"), lambda k: groom.points[k], groom.widths, frames, codes, options)
     if groom.render is not None:
         _curve_set(stage, path.AppendChild("render"), groom.render, groom.render_widths, frames, codes, options)
-    root = UsdGeom.Mesh.Define(stage, path.AppendChild("root"))
-    root.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-    faces = np.asarray(groom.faces, dtype=np.int32)
-    root.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)))
-    root.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.ravel()))
+    root = _mesh(stage, path.AppendChild("root"), groom.surface[0], groom.faces, space)
     root.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(0.8, 0.7, 0.6)]))
-    points_attr, extent_attr = root.CreatePointsAttr(), root.CreateExtentAttr()
-    moving = not np.all(groom.surface == groom.surface[:1])
-    for k, code in enumerate(codes if moving else codes[:1]):
-        p = space.points(groom.surface[k])
-        points_attr.Set(_f3(p), code if moving else Usd.TimeCode.Default())
-        extent_attr.Set(_extent(p), code if moving else Usd.TimeCode.Default())
+    if not np.all(groom.surface == groom.surface[:1]):
+        _time_sampled_points(root, lambda k: groom.surface[k], codes, space)
 
 
 def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, options: BakeOptions):
@@ -395,7 +393,7 @@ def write_static_mesh(stage, path, mesh, space: Space = Space()):
     and `faces` (F, 3), such as a trimesh.Trimesh), in the stage's `space`. The hook for
     colliders: they are written as plain meshes."""
     _require_pxr()
-    from pxr import Sdf, UsdGeom, Vt
+    from pxr import Sdf, UsdGeom
 
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int32)
@@ -406,6 +404,14 @@ def write_static_mesh(stage, path, mesh, space: Space = Space()):
     for parent in reversed(Sdf.Path(path).GetParentPath().GetPrefixes()):
         if not stage.GetPrimAtPath(parent):
             UsdGeom.Xform.Define(stage, parent)
+    return _mesh(stage, path, vertices, faces, space)
+
+
+def _mesh(stage, path, vertices: np.ndarray, faces: np.ndarray, space: Space):
+    """A Mesh prim of triangles: vertices (V, 3) [m] in the stage's `space`, faces (F, 3)."""
+    from pxr import UsdGeom, Vt
+
+    faces = np.asarray(faces, dtype=np.int32)
     prim = UsdGeom.Mesh.Define(stage, path)
     points = space.points(vertices)
     prim.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
@@ -518,7 +524,7 @@ def read_mesh(file: str | os.PathLike, prim: str) -> MeshAnimation:
         raise UsdError(f"prim {prim!r} in {file} is a {p.GetTypeName() or 'typeless prim'}, not a Mesh", field="prim")
     mesh = UsdGeom.Mesh(p)
     points = mesh.GetPointsAttr()
-    codes = list(points.GetTimeSamples()) or [Usd.TimeCode.Default()]
+    codes = [Usd.TimeCode(c) for c in points.GetTimeSamples()] or [Usd.TimeCode.Default()]
     counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get(), dtype=int)
     indices = np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=int)
     if counts.size == 0 or np.any(counts < 3) or counts.sum() != indices.size:
@@ -530,7 +536,6 @@ def read_mesh(file: str | os.PathLike, prim: str) -> MeshAnimation:
                   float(UsdGeom.GetStageMetersPerUnit(stage)))
     frames = []
     for code in codes:
-        code = Usd.TimeCode(code) if not isinstance(code, Usd.TimeCode) else code
         pts = np.asarray(points.Get(code), dtype=float)
         world = np.array(mesh.ComputeLocalToWorldTransform(code), dtype=float)
         frames.append(space.to_ropekit(pts @ world[:3, :3] + world[3, :3]))
@@ -539,8 +544,7 @@ def read_mesh(file: str | os.PathLike, prim: str) -> MeshAnimation:
         raise UsdError(f"prim {prim!r} in {file}: its points are missing, non-finite or fewer than its faces use",
                        field="prim")
     per_second = stage.GetTimeCodesPerSecond() or 24.0
-    times = np.array([0.0 if c.IsDefault() else c.GetValue() / per_second
-                      for c in (Usd.TimeCode(c) if not isinstance(c, Usd.TimeCode) else c for c in codes)])
+    times = np.array([0.0 if c.IsDefault() else c.GetValue() / per_second for c in codes])
     return MeshAnimation(times, vertices, faces)
 
 
