@@ -16,8 +16,7 @@ point load is its left limit F(s-).
 from __future__ import annotations
 
 import hashlib
-
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -54,6 +53,15 @@ def positions(points: Points, q: np.ndarray) -> np.ndarray:
     return points.positions + np.einsum("nji,nj->ni", points.frames, d)
 
 
+def _kept(cache: dict, key, limit: int, make: Callable):
+    """cache[key], made by make() when missing; the cache is emptied once it holds `limit`."""
+    if key not in cache:
+        if len(cache) >= limit:
+            cache.clear()
+        cache[key] = make()
+    return cache[key]
+
+
 class FieldSampler:
     """Samples the fields of a model's states; holds the load data the force recovery needs."""
 
@@ -85,12 +93,7 @@ class FieldSampler:
         if chart is not None:
             digest.update(chart.poles.tobytes())
             digest.update(chart.branches.tobytes())
-        key = digest.digest()
-        if key not in self._start:
-            if len(self._start) >= 256:
-                self._start.clear()
-            self._start[key] = self._start_forces(q, load_factor, acceleration, chart)
-        return self._start[key]
+        return _kept(self._start, digest.digest(), 256, lambda: self._start_forces(q, load_factor, acceleration, chart))
 
     def _start_forces(self, q, load_factor, acceleration, chart) -> np.ndarray:
         m = self.mesh
@@ -125,12 +128,7 @@ class FieldSampler:
     def rod_points(self, rod_index: int, s: np.ndarray) -> Points:
         """The mesh's point operators at arc lengths s of a rod, kept for the last few s (they
         depend on the reference only); callers only read them."""
-        key = (rod_index, s.tobytes())
-        if key not in self._points:
-            if len(self._points) >= 8:
-                self._points.clear()
-            self._points[key] = self.mesh.rod_points(rod_index, s)
-        return self._points[key]
+        return _kept(self._points, (rod_index, s.tobytes()), 8, lambda: self.mesh.rod_points(rod_index, s))
 
     def fields(self, rod_index: int, s, q: np.ndarray, load_factor: float = 1.0,
                acceleration: np.ndarray | None = None, chart=None) -> Fields:
@@ -150,12 +148,8 @@ class FieldSampler:
         force = self.start_forces(q, load_factor, acceleration, chart)[pts.element]
         force -= load_factor * along[:, None] * self.per_length[pts.element]
         if acceleration is not None:
-            key = (rod_index, s.tobytes())
-            if key not in self._inertia_points:
-                if len(self._inertia_points) >= 8:
-                    self._inertia_points.clear()
-                self._inertia_points[key] = self.inertia_points(pts)
-            force += self.inertia_integral(pts, acceleration, self._inertia_points[key])
+            sub = _kept(self._inertia_points, (rod_index, s.tobytes()), 8, lambda: self.inertia_points(pts))
+            force += self.inertia_integral(pts, acceleration, sub)
         for element, s_load, value in self.point_forces:
             passed = (pts.element == element) & (s_load < pts.s)
             force[passed] -= load_factor * value
