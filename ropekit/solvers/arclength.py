@@ -41,6 +41,7 @@ import numpy as np
 from ..constraints import Reduction, reduce
 from ..errors import ConvergenceError, ModelError
 from ..fem.chart import CHARTS, Anchoring, Chart
+from ..threads import blas_on_one_thread
 from ..trajectory import Trajectory
 from . import linear
 from .newton import DIVERGENCE_LIMIT, residual_floor
@@ -249,6 +250,7 @@ def critical_points(trajectory: Trajectory) -> list[dict]:
     return out
 
 
+@blas_on_one_thread
 def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progress=None) -> Trajectory:
     """The equilibrium path of `model` from lam = 0 to `settings.target` by arc-length
     continuation. Returns a Trajectory whose `time` holds the load factor of every converged

@@ -28,6 +28,7 @@ from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import element_dead_loads
 from ..fem.mass import element_mass
 from ..fem.rigid import moved_rigidly
+from ..threads import blas_on_one_thread
 from ..trajectory import Trajectory
 from . import linear
 from .newton import residual_floor, solve_reduced
@@ -345,6 +346,7 @@ class DynamicSolver:
         return State(q, v, a, t, chart, force + self.mass @ a)
 
     # ---------------------------------------------------------------- the run
+    @blas_on_one_thread
     def run(self, progress=None, on_step=None) -> Trajectory:
         """Steps from the initial state to `duration`, recording every frame at 1/fps.
 

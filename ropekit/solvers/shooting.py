@@ -40,6 +40,7 @@ import scipy.sparse as sp
 
 from ..errors import ConvergenceError, ModelError
 from ..model.model import Clamp, DistributedForce, Pin, PointForce, PointMoment
+from ..threads import blas_on_one_thread
 from . import linear
 
 E1 = np.array([1.0, 0.0, 0.0])
@@ -492,6 +493,7 @@ def _normal_pair(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return n1, np.cross(direction, n1)
 
 
+@blas_on_one_thread
 def solve_shooting(model_or_problem, load_factors=None, settings: ShootingSettings | None = None) -> ShootingPath:
     """Multiple-shooting solutions of a one-rod model (or a ShootingProblem) at increasing load
     factors (default 0, 1/72, ..., 1: the paper's 2.5-degree steps of a 180-degree twist), each

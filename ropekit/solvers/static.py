@@ -19,6 +19,7 @@ from ..errors import ConvergenceError, ModelError
 from ..fem.assembly import Assembler
 from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import MomentLoads, dead_load_vector
+from ..threads import blas_on_one_thread
 from ..trajectory import Trajectory
 from .newton import residual_floor, solve_reduced
 from .stability import limit_point_hint
@@ -106,6 +107,7 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
     )
 
 
+@blas_on_one_thread
 def solve_static(model, settings: StaticSettings | None = None, *, progress=None) -> Trajectory:
     """Static solution of `model` by load stepping from lam = 0 to 1.
 
