@@ -9,7 +9,7 @@ the distances between those segments and the colliders' triangles, less the thic
 
 - rods against colliders: minimum distance = the rods' contact radius r;
 - rods against rods and a rod against itself (`Rod.self_contact`; neighbours along the rod
-  within 2.5 thicknesses of arc length excluded): minimum distance 2 r;
+  within pi thicknesses of arc length excluded): minimum distance 2 r;
 
 each a separate ipctk collision mesh, as a minimum distance is one number per mesh. The barrier
 is zero beyond a gap `dhat` and grows without bound as a gap closes, so its energy added to
@@ -37,9 +37,11 @@ import scipy.sparse as sp
 from .errors import ModelError
 from .model.colliders import ContactSettings
 
-NEIGHBOUR_THICKNESSES = 2.5
-"""Sample points closer than this many thicknesses along the same rod never contact each other
-(they are neighbours on the centerline, not two strands touching)."""
+NEIGHBOUR_THICKNESSES = np.pi
+"""Segments of one rod closer than this many thicknesses (contact radii) along it never contact
+each other: they are neighbours on the centerline, not two strands touching. Pi radii of arc
+bent to a radius of one radius, the tightest a tube folds, span a chord of two radii, the
+contact distance; any less and a straight rope would touch itself."""
 
 
 class ContactState(NamedTuple):
@@ -220,11 +222,14 @@ class ContactSystem:
         if not selfish:
             return allowed
         near = {}
-        reach = NEIGHBOUR_THICKNESSES * self.thickness
         for i in selfish:
             idx = np.flatnonzero(rods == i)
             s = pts.s[idx]
             length = model.rods[i].length
+            # ipctk lets two edges touch when any pair of their end vertices may: to leave out the
+            # edge pairs less than the neighbour reach apart, leave out vertex pairs up to that
+            # reach plus two edges (the far ends of both)
+            reach = NEIGHBOUR_THICKNESSES * self.thickness + 2.0 * float(np.max(np.diff(np.sort(s)), initial=0.0))
             for a in range(len(idx)):
                 gap = np.abs(s[a + 1:] - s[a])
                 if model.rods[i].closed:

@@ -27,6 +27,28 @@ def _centerlines(traj, rod: str, frame: int, per_element: int = 8) -> np.ndarray
     return traj.sample(rod, np.linspace(0.0, length, n), frame=frame).positions
 
 
+@pytest.mark.parametrize("shape", ["straight", "ring"])
+def test_a_self_contacting_rope_does_not_touch_its_own_neighbours(shape):
+    """A rope with self-contact whose contact segments (4 per element, 5.2 mm) are shorter than
+    its contact distance (2 r = 10 mm), straight or closed into a ring of radius 10 r.
+
+    SOURCE: geometry. Along a straight line, or a circle far wider than the rope, no two points
+    of the centerline are closer in space than along it, and the rod's neighbours within
+    NEIGHBOUR_THICKNESSES radii along it are left out; every segment pair that remains is at
+    least that far apart (15.7 mm > 10 mm), so nothing touches.
+    TOLERANCE: exact (no active pair, no barrier energy); the start check must pass.
+    (It failed before: two segments one segment apart, 5.2 mm, counted as touching.)
+    """
+    length = 0.6 if shape == "straight" else 2 * np.pi * 10 * RADIUS
+    centerline = rk.Line([0, 0, 0], [length, 0, 0]) if shape == "straight" else rk.Circle([0, 0, 0], 10 * RADIUS, [0, 0, 1], [1, 0, 0])
+    rope = rk.Rod("rope", centerline, SECTION, RUBBER, int(round(length / 0.0208)), self_contact=True)
+    model = rk.Model([rope])
+    q = model.mesh.rest_state
+    model.contact_system.check(q)
+    state = model.contact_system.state(q)
+    assert state.pairs == 0 and state.energy == 0.0
+
+
 def test_rope_dropped_flat_rests_at_its_radius():
     """A rope (1 m, 10 mm, 10 elements) released flat 15 mm above a floor, with mass damping,
     comes to rest lying on it.
