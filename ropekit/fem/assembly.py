@@ -54,7 +54,7 @@ class Assembler:
     def _evaluate(self, q, chart, fe, ke, tangent):
         m = self.mesh
         chart = chart if chart is not None else m.reference_chart
-        energy = element_forces(m.G, m.quadrature_weights, m.kq, chart.arrays, m.stiffness, m.element_dofs, q,
+        energy = element_forces(m.G, m.quadrature_weights, m.kq, m.kn, chart.arrays, m.stiffness, m.element_dofs, q,
                                 fe, ke, tangent)
         self._last = (np.array(q, dtype=float), chart, energy)
         return energy

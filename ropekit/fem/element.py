@@ -6,6 +6,8 @@ strains (e, rho1, rho2, rho3) and their derivatives come in closed form from `_k
     psi = 1/2 (EA e^2 + GJ (rho1 - k1)^2 + EI2 (rho2 - k2)^2 + EI3 (rho3 - k3)^2)     (Eq. 13)
     f_e = sum_q w_q l G^T dpsi/dz,    K_e = sum_q w_q l G^T d2psi/dz2 G.
 
+The reference curvatures k enter the strains (Eq. 5); the k_i of the energy are the natural
+curvatures, the same unless the rod's rest shape is straight (Rod.rest_shape).
 The paper differentiated part of the tangent by finite differences; here it is exact.
 
 Each element has its own pole (chart.py). When its end node's phi lives in another chart the
@@ -22,12 +24,13 @@ from ._kernels import roll_rate_jet, strain_jet
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _point_energy_jet(z, k, p, stiff, grad, hess, eps, jac, h4):
-    """psi, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point; eps (4,), jac (4, 8) and h4
-    (4, 8, 8) are scratch for the strain jet (only its upper triangles are read)."""
+def _point_energy_jet(z, k, kn, p, stiff, grad, hess, eps, jac, h4):
+    """psi, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point of reference curvatures k and
+    natural curvatures kn; eps (4,), jac (4, 8) and h4 (4, 8, 8) are scratch for the strain
+    jet (only its upper triangles are read)."""
     strain_jet(z, k, p, eps, jac, h4)
     r0 = eps[0]
-    r1, r2, r3 = eps[1] - k[0], eps[2] - k[1], eps[3] - k[2]
+    r1, r2, r3 = eps[1] - kn[0], eps[2] - kn[1], eps[3] - kn[2]
     res = (r0, r1, r2, r3)
     psi = 0.5 * (stiff[0] * r0 * r0 + stiff[1] * r1 * r1 + stiff[2] * r2 * r2 + stiff[3] * r3 * r3)
     for j in range(8):
@@ -99,7 +102,7 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
+def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
     qe, z, grad, hess, hg, f, kk, eps, jac, h4, u, hd, w_a, dw_a, w_b, dw_b = scratch
     poles, end_poles, converts, end_tangent, branches = chart
@@ -126,7 +129,7 @@ def _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_
             z[i] = acc
         z[0] += 1.0
         w = weights[e, iq]
-        en += w * _point_energy_jet(z, kq[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4)
+        en += w * _point_energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4)
         for j in range(14):
             acc = 0.0
             for i in range(8):
@@ -181,20 +184,20 @@ def _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent):
 
 
 @njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _elements_parallel(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     for e in prange(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
+        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
                              _scratch())
     return energy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _elements_serial(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     energy = np.zeros(weights.shape[0])
     scratch = _scratch()
     for e in range(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
+        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
     return energy
 
 
@@ -202,17 +205,18 @@ PARALLEL_ELEMENTS = 400
 """Below this many elements the thread start-up costs more than it saves."""
 
 
-def element_forces(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
     """Element energies (E,), forces fe (E, 14) and tangents ke (E, 14, 14), in place.
 
-    G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3),
+    G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3) the
+    reference curvatures and kn (E, Q, 3) the natural ones [1/m],
     chart = (poles (E, 3) in reference components, end_poles (E, 3) the pole of each end
     node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
     a_end = end_tangent q_e + e1, branches (E,) [rad] where each conversion is continued from)
     as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3).
     """
     kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
-    return kernel(G, weights, kq, chart, stiffness, element_dofs, q, fe, ke, with_tangent)
+    return kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -142,7 +142,7 @@ class FieldSampler:
         z = chart_z(m, chart, pts, q)
         poles = chart.at(pts.element)
         eps, _ = point_strains(z, pts.curvatures, poles)
-        strains = eps - np.concatenate([np.zeros((len(s), 1)), pts.curvatures], axis=1)
+        strains = eps - np.concatenate([np.zeros((len(s), 1)), m.natural_curvatures(pts)], axis=1)
         moments = m.stiffness[pts.element, 1:4] * strains[:, 1:4]
         along = pts.s - m.element_s0[pts.element]
         force = self.start_forces(q, load_factor, acceleration, chart)[pts.element]

@@ -92,6 +92,7 @@ class Mesh:
         self.quadrature_weights = (wg[None, :] * self.element_length[:, None])  # (E, Q) [m]
         self.G = self.quadrature.G.reshape(n_elems, nq, 8, 14)
         self.kq = self.quadrature.curvatures.reshape(n_elems, nq, 3)
+        self.kn = self.natural_curvatures(self.quadrature).reshape(n_elems, nq, 3)
         # frame charts (chart.py): a node's phi lives in its home element's chart
         self.node_home = self.nodes.element  # (N,)
         self.end_home = self.node_home[self.connectivity[:, 1]]  # (E,) home of each element's end node
@@ -121,6 +122,15 @@ class Mesh:
         from .chart import reference_chart
 
         return reference_chart(self)
+
+    def natural_curvatures(self, points: Points) -> np.ndarray:
+        """The curvatures (n, 3) [1/m] at which the points' sections are free of moment (the
+        k_i of Eq. 13): the reference's own, or for rods with a straight rest shape its twist
+        k1 alone (Rod.rest_shape)."""
+        natural = points.curvatures.copy()
+        straight = np.array([rod.rest_shape == "straight" for rod in self.model.rods], dtype=bool)
+        natural[straight[self.element_rod[points.element]], 1:3] = 0.0
+        return natural
 
     def scatter(self, element_vectors: np.ndarray) -> np.ndarray:
         """Sum element vectors (E, 14) into a global vector (ndof,)."""

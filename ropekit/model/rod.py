@@ -13,6 +13,10 @@ from .material import Material
 from .section import Section
 
 
+REST_SHAPES = ("centerline", "straight")
+"""Where a rod is free of stress: along its centerline, or straight (Rod.rest_shape)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Rod:
     """One rod of `elements` equal elements along its centerline (closed centerlines make rings).
@@ -23,6 +27,10 @@ class Rod:
     `self_contact`: the rod may not pass through itself (contact.py; other rods and colliders
     are always contacts); `contact_radius` [m]: its thickness for contact (default: the
     radius of the circle bounding the section).
+    `rest_shape`: "centerline" (the rod is stress-free along its centerline) or "straight" (it is
+    stress-free straight: the centerline is only where it starts, bent against its stiffness, as
+    a rope laid or tied along a path is; the twist of the centerline's frames is kept as
+    stress-free, so the rod starts without torsion).
     `stretch_scale`: a factor on the axial stiffness EA only (not on the mass or bending). The
     cubic element cannot bend without some spurious stretch, so a very slender rod (hair: length
     1000 diameters) bends too stiffly at coarse meshes (membrane locking); a factor of 0.01
@@ -37,8 +45,11 @@ class Rod:
     self_contact: bool = False
     contact_radius: float | None = None
     stretch_scale: float = 1.0
+    rest_shape: str = "centerline"
 
     def __post_init__(self) -> None:
+        if self.rest_shape not in REST_SHAPES:
+            raise ModelError(f"rod {self.name!r}: rest_shape must be one of {REST_SHAPES}, got {self.rest_shape!r}")
         scale = self.stretch_scale
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and 0 < scale <= 1):
             raise ModelError(f"rod {self.name!r}: stretch_scale must be a number in (0, 1], got {scale!r}")

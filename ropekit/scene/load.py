@@ -326,7 +326,7 @@ class _Builder:
             self.fail(path, "the stiffness (E A, G J, E I) or the mass per length is out of range")
         with self.at(path):
             return Rod(key, centerline, section, material, r["elements"], r["twist_turns"], r["self_contact"],
-                       r["contact_radius"], r["stretch_scale"])
+                       r["contact_radius"], r["stretch_scale"], r["rest_shape"])
 
     def groom(self, key: str, g: dict, materials: dict[str, Material]) -> tuple[Groom, list[Clamp]]:
         """A groom's strands as rods (added to self.rods) and their root clamps."""

@@ -694,6 +694,10 @@ ROD = Table((
     Field("elements", Integer(1, MAX_ELEMENTS), unit="", doc="Number of equal elements."),
     Field("section", SECTION, unit="", doc="Cross section (see below)."),
     Field("centerline", CENTERLINE, unit="", doc="Reference centerline (see below)."),
+    Field("rest_shape", Choice(("centerline", "straight")), "centerline", "",
+          "Where the rod is free of stress: along its centerline, or straight (the centerline is then only "
+          "its starting shape, bent against its stiffness, as a rope laid or tied along a path is; the "
+          "twist of the centerline's frames stays free of stress)."),
     Field("self_contact", Boolean(), False, "-", "The rod may not pass through itself (contact)."),
     Field("contact_radius", POSITIVE, None, "m", "Thickness for contact (default: the section's bounding radius)."),
     Field("stretch_scale", Number(0.0, 1.0, closed=True), 1.0, "-",

@@ -134,6 +134,8 @@ def problem_from_model(model) -> ShootingProblem:
     if len(model.rods) != 1:
         raise ModelError(f"shooting solves one rod, the model has {len(model.rods)}")
     rod = model.rods[0]
+    if rod.rest_shape != "centerline":
+        raise ModelError("shooting integrates from the rod's reference curvatures: it needs rest_shape = 'centerline'")
     c = rod.centerline
     pts = c.evaluate([0.0, rod.length])
     ends = {0.0: [], rod.length: []}

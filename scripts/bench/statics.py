@@ -57,10 +57,10 @@ def fd_element_tangents(mesh, q: np.ndarray, h: float = 1e-7) -> np.ndarray:
         plus, minus = ql.copy(), ql.copy()
         plus[local[:, j]] += h
         minus[local[:, j]] -= h
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, chart.arrays,
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.kn, chart.arrays,
                        mesh.stiffness, local, plus, fe, ke, False)
         fp = fe.copy()
-        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, chart.arrays,
+        element_forces(mesh.G, mesh.quadrature_weights, mesh.kq, mesh.kn, chart.arrays,
                        mesh.stiffness, local, minus, fe, ke, False)
         out[:, :, j] = (fp - fe) / (2 * h)
     return out
