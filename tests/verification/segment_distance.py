@@ -42,3 +42,19 @@ def polyline_min_distance(a: np.ndarray, b: np.ndarray, skip: int = 0) -> float:
     if i.size == 0:
         return np.inf
     return float(segment_distances(a[i], a[i + 1], b[j], b[j + 1]).min())
+
+
+def polyline_self_min_distance(points: np.ndarray, skip: int, reach: float) -> float:
+    """Smallest distance between segments of the polyline `points` (n, 3) at least `skip`
+    segments apart along it, among those closer than `reach` (inf when none is): candidate
+    pairs from a k-d tree of the segment midpoints, then the exact distances."""
+    from scipy.spatial import cKDTree
+
+    mid = 0.5 * (points[1:] + points[:-1])
+    longest = float(np.linalg.norm(np.diff(points, axis=0), axis=1).max())
+    pairs = cKDTree(mid).query_pairs(reach + longest, output_type="ndarray")  # midpoints within reach + a segment
+    pairs = pairs[np.abs(pairs[:, 1] - pairs[:, 0]) >= skip]
+    if not len(pairs):
+        return np.inf
+    i, j = pairs[:, 0], pairs[:, 1]
+    return float(segment_distances(points[i], points[i + 1], points[j], points[j + 1]).min())
