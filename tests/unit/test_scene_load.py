@@ -113,6 +113,13 @@ def test_chart_and_twisted_rings():
     assert scene_from_dict(doc).model.rods[0].twist_turns == -2
 
 
+def test_rest_shape():
+    doc = base()
+    assert scene_from_dict(doc).model.rods[0].rest_shape == "centerline"
+    rope(doc)["rest_shape"] = "straight"
+    assert scene_from_dict(doc).model.rods[0].rest_shape == "straight"
+
+
 def test_degrees_become_radians():
     doc = base()
     rope(doc)["centerline"] = {"kind": "arc", "start": [0, 0, 0], "tangent": [1, 0, 0], "normal": [0, 0, 1],
@@ -363,6 +370,8 @@ BAD = [
      r"unknown chart 'euler' \(did you mean 'euler321'\?\); valid: 'adaptive', 'euler321'$"),
     (lambda d: rope(d).update(twist_turns=2), "rods.rope.twist_turns", r"needs a closed centerline"),
     (lambda d: rope(d).update(twist_turns=1.5), "rods.rope.twist_turns", r"expected an integer, got"),
+    (lambda d: rope(d).update(rest_shape="bent"), "rods.rope.rest_shape",
+     r"unknown rest_shape 'bent'; valid: 'centerline', 'straight'$"),
     (lambda d: d.update(analysis={"tolerance": -1e-9}), "analysis.tolerance", r"must be a positive number"),
     (lambda d: d.update(analysis={"tolerence": 1e-9}), "analysis",
      r"unknown key 'tolerence' \(did you mean 'tolerance'\?\)"),
