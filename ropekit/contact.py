@@ -34,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import ModelError
+from .errors import ConvergenceError, ModelError
 from .model.colliders import ContactSettings
 
 NEIGHBOUR_THICKNESSES = np.pi
@@ -274,7 +274,10 @@ class ContactSystem:
                 continue
             g += self.barrier.gradient(part.collisions, part.mesh, x)[:n]
             if tangent:
-                hp = self.barrier.hessian(part.collisions, part.mesh, x, self._ipctk.PSDProjectionMethod.CLAMP)
+                try:
+                    hp = self.barrier.hessian(part.collisions, part.mesh, x, self._ipctk.PSDProjectionMethod.CLAMP)
+                except RuntimeError as exc:  # the toolkit's eigensolve of a degenerate pair: cut the step
+                    raise ConvergenceError(f"the contact stiffness could not be evaluated ({exc})") from exc
                 hp = hp.tocsr()[:n, :n]
                 h = hp if h is None else h + hp
         return self._to_unknowns(g, h, tangent)

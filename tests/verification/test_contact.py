@@ -49,6 +49,30 @@ def test_a_self_contacting_rope_does_not_touch_its_own_neighbours(shape):
     assert state.pairs == 0 and state.energy == 0.0
 
 
+def test_a_failing_contact_stiffness_cuts_the_step_instead_of_ending_the_run():
+    """The toolkit raises RuntimeError where it cannot project a degenerate pair's Hessian
+    ("unable to project matrix onto positive semi-definite cone", seen on a rope over a finely
+    faceted cylinder); the solvers cut a step only on ConvergenceError, so the contact code
+    turns the one into the other."""
+    rope = rk.Rod("rope", rk.Line([-0.25, 0, RADIUS], [0.25, 0, RADIUS]), SECTION, RUBBER, 4)
+    model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0])])
+    contact = model.contact_system
+
+    class Failing:
+        def hessian(self, *args):
+            raise RuntimeError("unable to project matrix onto positive semi-definite cone")
+
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    real, contact.barrier = contact.barrier, Failing()
+    with pytest.raises(rk.ConvergenceError, match="contact stiffness could not be evaluated"):
+        contact.force_and_stiffness(model.mesh.rest_state)
+    contact.barrier = real
+    force, stiffness = contact.force_and_stiffness(model.mesh.rest_state)
+    assert np.all(np.isfinite(force)) and stiffness.shape == (model.mesh.dof_count,) * 2
+
+
 def test_rope_dropped_flat_rests_at_its_radius():
     """A rope (1 m, 10 mm, 10 elements) released flat 15 mm above a floor, with mass damping,
     comes to rest lying on it.
