@@ -272,6 +272,11 @@ class _Builder:
                         raise ModelError("the constraints cannot be resolved (non-finite prescribed values"
                                          + (f" at t = {t:g} s)" if t else ")"))
         analysis = data["analysis"]
+        if analysis["kind"] == "arclength":
+            for key, rod in self.rods.items():
+                if rod.rest_shape != "centerline":
+                    self.fail(("rods", key, "rest_shape"), "a rod laid bent needs a static or dynamic analysis: "
+                              "the arc-length path starts from a stress-free reference")
         with self.at(("analysis",)):
             settings = _ANALYSES[analysis["kind"]](analysis)
         out = data["output"]

@@ -260,6 +260,11 @@ def solve_arclength(model, settings: ArcLengthSettings | None = None, *, progres
     raises ConvergenceError with `.result` = the converged path.
     """
     s = settings or ArcLengthSettings()
+    bent = [rod.name for rod in model.rods if rod.rest_shape != "centerline"]
+    if bent:
+        raise ModelError(f"rod {bent[0]!r}: arc-length continuation starts from the unloaded reference, which "
+                         "must be free of stress; a rod with rest_shape = 'straight' needs a static or dynamic "
+                         "analysis")
     start = time.perf_counter()
     path = _Path(model, s)
     mesh = model.mesh

@@ -372,6 +372,8 @@ BAD = [
     (lambda d: rope(d).update(twist_turns=1.5), "rods.rope.twist_turns", r"expected an integer, got"),
     (lambda d: rope(d).update(rest_shape="bent"), "rods.rope.rest_shape",
      r"unknown rest_shape 'bent'; valid: 'centerline', 'straight'$"),
+    (lambda d: (rope(d).update(rest_shape="straight"), d.update(analysis={"kind": "arclength"})),
+     "rods.rope.rest_shape", r"a rod laid bent needs a static or dynamic analysis"),
     (lambda d: d.update(analysis={"tolerance": -1e-9}), "analysis.tolerance", r"must be a positive number"),
     (lambda d: d.update(analysis={"tolerence": 1e-9}), "analysis",
      r"unknown key 'tolerence' \(did you mean 'tolerance'\?\)"),

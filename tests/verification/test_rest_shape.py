@@ -82,3 +82,8 @@ def test_a_ring_of_straight_rope_stays_a_circle_under_its_uniform_moment():
 def test_the_rest_shape_is_checked():
     with pytest.raises(rk.ModelError, match="rest_shape must be one of"):
         rk.Rod("rope", rk.Line([0, 0, 0], [1, 0, 0]), SECTION, RUBBER, 4, rest_shape="bent")
+    # the solvers that start from a stress-free reference refuse a rod laid bent
+    with pytest.raises(rk.ModelError, match="arc-length continuation starts from the unloaded reference"):
+        rk.solve_arclength(_quarter(4))
+    with pytest.raises(rk.ModelError, match="shooting integrates from the rod's reference curvatures"):
+        rk.solve_shooting(_quarter(4))
