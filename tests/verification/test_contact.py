@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from segment_distance import polyline_min_distance
+from drops import drop, interpenetration_free
 
 import ropekit as rk
 from ropekit.fem.fields import FieldSampler
@@ -165,44 +165,22 @@ def test_rope_draped_over_a_sphere_reaches_static_equilibrium():
 @pytest.mark.parametrize("seed", [0, 1])
 def test_random_drops_never_interpenetrate(seed):
     """Three ropes (0.5 m, 10 elements) dropped at random heights and headings (fixed seeds)
-    into a walled box with a sphere on its floor, rope-rope contact on, 0.5 s.
+    into a walled box with a sphere on its floor, rope-rope contact on, 0.5 s (drops.py; the
+    issue's fifty seeds run in scripts/validation/random_drops.py).
 
     SOURCE: intersection-free by construction (barrier plus continuous collision checks):
-    between every pair of ropes the exact segment-segment distance of their centerlines
-    (segment_distance.py, 8 segments per element) stays at least two radii, and every rope
-    stays a radius from the sphere and above the floor, at every output frame.
-    TOLERANCE: 2% of the radius below those distances (the contact geometry uses 4 straight
-    segments per element, the check 8: the chord of a bent element differs by its sagitta);
-    and no solver failure.
+    between every pair of ropes the exact segment-segment distance (segment_distance.py) of the
+    chords the contact keeps apart (4 per element) stays at least two radii, and every rope
+    stays a radius above the floor and from the sphere, at every accepted step.
+    TOLERANCE: 1e-9 m (the barrier is infinite at those distances); 0.3% of the sphere's radius
+    for its facets; and no solver failure.
     """
-    rng = np.random.default_rng(seed)
-    rods = []
-    for i in range(3):
-        c = np.array([0.0, 0.0, 0.12 + 0.05 * i]) + np.append(rng.uniform(-0.05, 0.05, 2), 0.0)
-        a = rng.uniform(0.0, np.pi)
-        d = 0.25 * np.array([np.cos(a), np.sin(a), 0.0])
-        rods.append(rk.Rod(f"r{i}", rk.Line(c - d, c + d), SECTION, RUBBER, 10))
-    sphere = Sphere(center=[0.05, 0.0, 0.04], radius=0.04)
-    walls = [Box(center=[x, y, 0.1], size=[0.02, 0.7, 0.2] if x else [0.7, 0.02, 0.2])
-             for x, y in ((0.33, 0), (-0.33, 0), (0, 0.33), (0, -0.33))]
-    model = rk.Model(rods, gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0]), sphere, *walls],
-                     contact=ContactSettings(), damping=rk.Damping(alpha=2.0))
-    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=0.5, fps=20, **IMPACT))
-    worst_pair, worst_sphere, worst_floor = np.inf, np.inf, np.inf
-    for frame in range(len(traj)):
-        lines = [_centerlines(traj, r.name, frame) for r in rods]
-        for i in range(3):
-            for j in range(i + 1, 3):
-                worst_pair = min(worst_pair, polyline_min_distance(lines[i], lines[j]))
-            clearance = np.linalg.norm(lines[i] - sphere.center, axis=1).min() - sphere.radius
-            worst_sphere = min(worst_sphere, float(clearance))
-            worst_floor = min(worst_floor, float(lines[i][:, 2].min()))
-    print(f"\nseed {seed}: {len(traj.steps)} steps, {traj.failed_steps} cut back; smallest rope-rope distance "
-          f"{worst_pair:.5f} m (2r = {2 * RADIUS}), sphere clearance {worst_sphere:.5f}, floor {worst_floor:.5f}")
-    assert traj.status == "completed"
-    assert worst_pair >= 2 * RADIUS * 0.98
-    assert worst_sphere >= RADIUS * 0.98 - 0.003 * sphere.radius
-    assert worst_floor >= RADIUS * 0.98
+    result = drop(seed)
+    print(f"\nseed {seed}: {result['steps']} steps, {result['cut_steps']} cut back; smallest rope-rope distance "
+          f"{result['closest_rope_pair_m']:.5f} m (2r = {2 * RADIUS}), sphere clearance "
+          f"{result['sphere_clearance_m']:.5f}, floor {result['floor_clearance_m']:.5f}")
+    assert result["status"] == "completed"
+    assert interpenetration_free(result)
 
 
 @pytest.mark.parametrize("mu", [0.3, 0.6, 0.8])
