@@ -118,8 +118,8 @@ class Sphere(Collider):
         return self.center
 
     def surface(self, scene_size: float) -> tuple[np.ndarray, np.ndarray]:
-        """An icosphere of 1280 triangles circumscribing the sphere's volume to 0.3% of R: its
-        vertices on the sphere, its faces at most 0.3% inside."""
+        """An icosphere of 1280 triangles: its vertices on the sphere, its faces at most 0.45%
+        of R inside it."""
         import trimesh
 
         m = trimesh.creation.icosphere(subdivisions=3, radius=self.radius)

@@ -69,9 +69,19 @@ def drop(seed: int, ropes: int = 3, duration: float = 0.5) -> dict:
             "floor_clearance_m": worst["floor"]}
 
 
+def facet_depth(sphere: Sphere) -> float:
+    """How far [m] the sphere collider's triangles reach inside the sphere (its vertices lie on
+    it): the radius less the nearest face plane's distance from the centre."""
+    vertices, faces = sphere.surface(1.0)
+    tri = vertices[faces] - sphere.center
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return float(sphere.radius - np.abs(np.einsum("ij,ij->i", normals, tri[:, 0])).min())
+
+
 def interpenetration_free(result: dict) -> bool:
     """Whether a drop kept the ropes' chords two radii apart and a radius above the floor at
     every step (to 1e-9 m: the barrier is infinite there), and a radius from the sphere less
-    0.3% of its radius (its facets lie up to that far inside it)."""
+    the depth of its facets."""
     return (result["closest_rope_pair_m"] >= 2 * RADIUS - 1e-9 and result["floor_clearance_m"] >= RADIUS - 1e-9
-            and result["sphere_clearance_m"] >= RADIUS - 0.003 * SPHERE.radius)
+            and result["sphere_clearance_m"] >= RADIUS - facet_depth(SPHERE) - 1e-9)

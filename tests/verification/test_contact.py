@@ -172,8 +172,8 @@ def test_random_drops_never_interpenetrate(seed):
     between every pair of ropes the exact segment-segment distance (segment_distance.py) of the
     chords the contact keeps apart (4 per element) stays at least two radii, and every rope
     stays a radius above the floor and from the sphere, at every accepted step.
-    TOLERANCE: 1e-9 m (the barrier is infinite at those distances); 0.3% of the sphere's radius
-    for its facets; and no solver failure.
+    TOLERANCE: 1e-9 m (the barrier is infinite at those distances), and for the sphere the depth
+    of its facets (0.45% of its radius); and no solver failure.
     """
     result = drop(seed)
     print(f"\nseed {seed}: {result['steps']} steps, {result['cut_steps']} cut back; smallest rope-rope distance "
