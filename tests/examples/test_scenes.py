@@ -3,6 +3,7 @@ results. Scenes too slow for the test suite run a shortened copy in-process (SHO
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -20,11 +21,12 @@ from ropekit.scene import scene_from_dict
 ROOT = Path(__file__).resolve().parents[2]
 SCENES = sorted((ROOT / "assets" / "scenes").glob("*.toml"))
 
-SHORTENED = {"rotor_spinup": 0.5, "demo": 0.5, "groom_head": 1 / 24}
+SHORTENED = {"rotor_spinup": 0.5, "demo": 0.5, "groom_head": 1 / 24, "overhand_knot": 0.4}
 """Duration [s] of the copy that the test runs, for scenes whose full run takes too long here
 (the 4 s spin-up takes about 30 s of compute, the demo about a minute with its bake and preview;
 the copy renders no preview: tests/examples/test_demo.py covers it; the groom's 200 strands take
-minutes for the whole second: the copy runs the first frame of 50 of them)."""
+minutes for the whole second: the copy runs the first frame of 50 of them; the knot takes over a
+minute to pull tight, tests/verification/test_knot.py covers it, the copy runs its first 0.4 s)."""
 
 
 def _tip(summary: dict, at="end") -> np.ndarray:
@@ -154,7 +156,21 @@ def _groom(summary, result):
     assert np.ptp(roots[..., 0], axis=1).max() > 1e-5  # the head did turn
 
 
+def _knot(summary, result):
+    # the ends are pulled apart along y and the rope, still loose, stays a trefoil
+    spec = importlib.util.spec_from_file_location("knots", ROOT / "tests" / "verification" / "knots.py")
+    knots = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(knots)
+    positions = result["rope/positions"]
+    start, end = positions[:, 0], positions[:, -1]
+    assert start[-1, 1] > start[0, 1] + 0.01 and end[-1, 1] < end[0, 1] - 0.01
+    assert np.abs(start[:, [0, 2]] - start[0, [0, 2]]).max() < 1e-9  # the pins move along y only
+    assert np.abs(end[:, [0, 2]] - end[0, [0, 2]]).max() < 1e-9
+    assert knots.knot_determinant(positions[0]) == knots.knot_determinant(positions[-1]) == 3
+
+
 CHECKS = {
+    "overhand_knot": _knot,
     "groom_head": _groom,
     "cantilever_tip_load": _cantilever,
     "blade_gravity": _blade,
