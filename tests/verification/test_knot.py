@@ -70,16 +70,17 @@ def test_an_overhand_knot_pulled_tight_stays_a_knot():
 
     SOURCE: topology and geometry computed here, independently of the contact code:
     - at every accepted step, the exact segment-segment distance (segment_distance.py) between
-      parts of the centerline (8 segments per element) more than pi r apart along it (the
-      neighbours the contact leaves out) is at least 2 r: no segment passes through another;
+      the chords the contact keeps apart (4 per element) that lie more than pi r apart along the
+      rope (the neighbours the contact leaves out) is at least 2 r: no segment passes through
+      another;
     - the knot determinant (knots.py) of the centerline closed by the chord between its ends,
       outside the knot, is 3 (a trefoil) at the start and at the end: a rope that had passed
       through itself would have undone the knot (1);
     - the knot is pulled tight: the rope in it (the arc between its outermost crossings, in the
       most compact of four projections) shrinks to less than half (measured 0.55 m -> 0.20 m,
       all the slack the pulled ends leave), and it ends in contact with itself.
-    TOLERANCE: distances 2% of r below 2 r (the contact uses 4 chords per element, the check 8:
-    a chord's sagitta where the knot bends tightest); the determinant exactly; no failed run.
+    TOLERANCE: distances 1e-9 m below 2 r (the barrier is infinite there); the determinant
+    exactly; no failed run.
     """
     points = overhand()
     rope = rk.Rod("rope", rk.Curve(points=points), rk.circle(2 * RADIUS), ROPE, 50, self_contact=True,
@@ -88,9 +89,10 @@ def test_an_overhand_knot_pulled_tight_stays_a_knot():
     ends = [rk.Pin("rope", at, motion=rk.Keyframes(times=[0.0, duration], positions=[p, p + [0.0, side * pull, 0.0]]))
             for at, p, side in (("start", points[0], 1.0), ("end", points[-1], -1.0))]
     model = rk.Model([rope], ends, contact=ContactSettings(friction=0.3), damping=rk.Damping(alpha=5.0))
-    s = np.linspace(0.0, rope.length, 8 * rope.elements + 1)
-    pts = model.mesh.rod_points(0, s)
-    skip = int(np.ceil(np.pi * RADIUS / (s[1] - s[0]))) + 1
+    s = np.linspace(0.0, rope.length, 8 * rope.elements + 1)  # for the knot's shape
+    chords = np.linspace(0.0, rope.length, 4 * rope.elements + 1)  # the contact's chords
+    pts = model.mesh.rod_points(0, chords)
+    skip = int(np.ceil(np.pi * RADIUS / (chords[1] - chords[0]))) + 1
     closest = []
 
     def check(state, info):
@@ -107,7 +109,7 @@ def test_an_overhand_knot_pulled_tight_stays_a_knot():
           f"{traj.series['contact/pairs'][-1]:g}")
     assert traj.status == "completed"
     assert len(closest) == len(traj.steps)
-    assert min(closest) >= 2 * RADIUS * 0.98
+    assert min(closest) >= 2 * RADIUS - 1e-9
     assert knot_determinant(first) == 3 and knot_determinant(last) == 3
     assert knot[1] < 0.5 * knot[0]
     assert traj.series["contact/pairs"][-1] > 0
