@@ -58,6 +58,9 @@ class Mesh:
         self.element_length = np.concatenate(lengths)  # (E,)
         self.element_s0 = np.concatenate(s0)
         self.element_rod = np.concatenate(rod_of)
+        # elements whose rod rests straight (Rod.rest_shape): no natural bending curvature
+        straight = np.array([rod.rest_shape == "straight" for rod in model.rods], dtype=bool)
+        self.element_straight = straight[self.element_rod]
         self.element_dofs = (7 * self.connectivity[:, :, None] + np.arange(7)).reshape(-1, 14)
 
         # material and section stiffness per element: (EA, GJ, EI2, EI3) of Eq. 13b, EA times the
@@ -128,8 +131,7 @@ class Mesh:
         k_i of Eq. 13): the reference's own, or for rods with a straight rest shape its twist
         k1 alone (Rod.rest_shape)."""
         natural = points.curvatures.copy()
-        straight = np.array([rod.rest_shape == "straight" for rod in self.model.rods], dtype=bool)
-        natural[straight[self.element_rod[points.element]], 1:3] = 0.0
+        natural[self.element_straight[points.element], 1:3] = 0.0
         return natural
 
     def scatter(self, element_vectors: np.ndarray) -> np.ndarray:
