@@ -28,10 +28,14 @@ _NO_TANGENT = np.zeros((1, 14, 14))
 
 
 class Assembler:
-    """Internal energy, force (ndof,) and tangent (CSR, ndof x ndof) of a mesh at q."""
+    """Internal energy, force (ndof,) and tangent (CSR, ndof x ndof) of a mesh at q.
 
-    def __init__(self, mesh) -> None:
+    `natural` (E, Q, 3) [1/m] overrides the mesh's natural curvatures (the static solver's
+    laying of straight-resting rods, static.py)."""
+
+    def __init__(self, mesh, natural: np.ndarray | None = None) -> None:
         self.mesh = mesh
+        self.natural = mesh.kn if natural is None else np.ascontiguousarray(natural)
         self._fe = np.zeros((mesh.element_count, 14))
         self._ke = None  # (E, 14, 14), allocated on the first tangent
         # the energy of the last evaluation: a solver asks for the energy of the state its
@@ -54,8 +58,8 @@ class Assembler:
     def _evaluate(self, q, chart, fe, ke, tangent):
         m = self.mesh
         chart = chart if chart is not None else m.reference_chart
-        energy = element_forces(m.G, m.quadrature_weights, m.kq, m.kn, chart.arrays, m.stiffness, m.element_dofs, q,
-                                fe, ke, tangent)
+        energy = element_forces(m.G, m.quadrature_weights, m.kq, self.natural, chart.arrays, m.stiffness,
+                                m.element_dofs, q, fe, ke, tangent)
         self._last = (np.array(q, dtype=float), chart, energy)
         return energy
 

@@ -47,21 +47,37 @@ class StaticSettings:
 
 
 class StaticProblem:
-    """Residual and tangent of a model's static equilibrium at load factor lam."""
+    """Residual and tangent of a model's static equilibrium at load factor lam.
+
+    A rod resting straight (Rod.rest_shape) is laid into its reference shape along the same
+    path: its natural curvatures are k(lam) = (1 - lam) k_ref + lam k_natural, so lam = 0 is
+    the stress-free reference, like every other rod's, and lam = 1 the rod as it is. Without
+    this the first load step would have to find, in one Newton solve, where a bent rod
+    springs to (against a collider, often no solve finds it)."""
 
     def __init__(self, model) -> None:
         self.model = model
-        self.assembler = Assembler(model.mesh)
+        self.assembler = Assembler(model.mesh)  # the rods as they are (lam = 1)
+        self._laying = (None, self.assembler)  # (lam, assembler) of the last laid state
         self.dead = dead_load_vector(model)
         self.moments = MomentLoads(model)
         self.contact = model.contact_system  # None without contact
         if self.contact is not None:
             self.contact.place(0.0)  # statics, and the start of a run, see colliders where they are at t = 0
 
+    def assembler_at(self, lam: float) -> Assembler:
+        """The internal forces at load factor lam: the rods as they are, or laid by lam."""
+        mesh = self.model.mesh
+        if lam >= 1.0 or not mesh.element_straight.any():
+            return self.assembler
+        if self._laying[0] != lam:
+            self._laying = (lam, Assembler(mesh, natural=(1.0 - lam) * mesh.kq + lam * mesh.kn))
+        return self._laying[1]
+
     def residual(self, q: np.ndarray, lam: float, chart: Chart | None = None) -> np.ndarray:
         """Internal minus external force (ndof,) at q in `chart` (default: the reference
         chart) and load factor lam."""
-        r = self.assembler.force(q, chart) - lam * self.dead
+        r = self.assembler_at(lam).force(q, chart) - lam * self.dead
         if self.moments:
             r -= lam * self.moments.evaluate(q, with_jacobian=False, chart=chart)[0]
         if self.contact is not None:
@@ -71,7 +87,7 @@ class StaticProblem:
     def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None):
         """Residual (ndof,) and tangent (a BlockMatrix: element blocks plus the moment loads'
         stiffness as extra entries) at q in `chart` and load factor lam."""
-        f, k = self.assembler.force_and_blocks(q, chart)
+        f, k = self.assembler_at(lam).force_and_blocks(q, chart)
         r = f - lam * self.dead
         extra = None
         if self.moments:
