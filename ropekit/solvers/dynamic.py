@@ -7,7 +7,8 @@ A step (MJX-style, a short list of named stages):
                                frame chart  ->  adapt dt
 
 Newmark average acceleration (beta = 1/4, gamma = 1/2) is the paper's integrator;
-generalized-alpha (Chung & Hulbert 1993) adds controllable damping of the highest modes through
+generalized-alpha (Chung & Hulbert 1993, with the forces of the alpha-point weighted between the
+step's two ends) adds controllable damping of the highest modes through
 rho_inf in [0, 1] (1: none, 0: annihilation in one step). Rayleigh damping C = alpha M + beta K
 uses the tangent at the start of the step. The step size follows the Newton iteration count
 (paper 5.2) and is cut back when a step fails; output lands exactly on the frame times.
@@ -188,16 +189,23 @@ class DynamicSolver:
         if contact is not None:
             contact.begin_step(state.t, t1)  # moving colliders set off from where they were at t0
         friction = None if contact is None else contact.lag_friction(q0)
+        # the forces at the alpha-point are the weighted forces of the two ends, each at a true
+        # configuration: the force at the weighted configuration (1 - af) x + af q0 is not
+        # objective. Under a large rotation that chord shortens the rod (a blade turning 0.04
+        # rad per step: r dtheta^2 / 8, which EA turned into 500 N of axial force against the
+        # true 1.6 N). For linear forces the two are the same (Chung & Hulbert 1993).
+        start_force = self.problem.residual(q0, 1.0, chart) if af else None
 
         def balance(x, with_tangent):
             a1, v1 = kinematics(x)
-            qf = (1.0 - af) * x + af * q0
             inertia = self.mass @ ((1.0 - am) * a1 + am * a0 + alpha * ((1.0 - af) * v1 + af * v0))
             if with_tangent:
-                r, k = self.problem.residual_and_tangent(qf, 1.0, chart)
+                r, k = self.problem.residual_and_tangent(x, 1.0, chart)
                 k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af)
             else:
-                r, k = self.problem.residual(qf, 1.0, chart), None
+                r, k = self.problem.residual(x, 1.0, chart), None
+            if af:
+                r = (1.0 - af) * r + af * start_force
             r = r + inertia
             if friction is not None:
                 fr, kr = self.problem.contact.friction_force_and_stiffness(friction, x, q0, dt, with_tangent)

@@ -4,6 +4,7 @@ keyframe exactly at its time."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dynamics_models import ROPE_MATERIAL, ROPE_SECTION, STEEL, consistent_state
 from references import cantilever_triangular_load
 from rigid_states import sample_frames, sample_positions, sample_strains
@@ -61,12 +62,17 @@ def _sweep(settings):
     return traj, _deviations(model, traj, axis)
 
 
-def test_spin_about_a_normal_axis_is_a_rigid_sweep():
+@pytest.mark.parametrize("integrator", [{"integrator": "newmark"},
+                                        {"integrator": "generalized_alpha", "rho_inf": 0.8}],
+                         ids=["newmark", "generalized_alpha"])
+def test_spin_about_a_normal_axis_is_a_rigid_sweep(integrator):
     """A stiff steel shaft (1 m, 20 mm, 8 elements, no gravity) clamped at x = 0 is spun up about
     the global z axis through the clamp from rest, angle ALPHA t^2 / 2 (8 rad = 1.3 turns in 2 s,
-    8 rad/s at the end), Newmark with adaptive steps limited to dt_max = 5 ms (at most 0.04 rad
-    of rotation and omega_1 dt = 0.46 per step; the next test runs the default limit of one
-    frame).
+    8 rad/s at the end), with adaptive steps limited to dt_max = 5 ms (at most 0.04 rad of
+    rotation and omega_1 dt = 0.46 per step; the next test runs the default limit of one frame),
+    by Newmark and by generalized-alpha. (Generalized-alpha's balance at the alpha-point once took
+    the forces at the weighted configuration: the chord between two turned shapes is shorter,
+    and the axial strain came out 2.0e-4, 170 times the centrifugal 1.2e-6.)
 
     SOURCE: closed form: the rigid rotation r = Q(t) R, frames Q(t) (ix, iy, iz) for the clamp
     exactly (it is prescribed), and along the shaft up to its elastic lag. In the rotating frame
@@ -81,12 +87,12 @@ def test_spin_about_a_normal_axis_is_a_rigid_sweep():
     clamp curvature, the axial strain within 2x its quasi-static centrifugal value plus 1e-8; the
     out-of-plane strains below 1e-9.
     """
-    traj, dev = _sweep(rk.DynamicSettings(duration=DURATION, fps=10, dt_max=5e-3))
+    traj, dev = _sweep(rk.DynamicSettings(duration=DURATION, fps=10, dt_max=5e-3, **integrator))
     static = cantilever_triangular_load(MASS * ALPHA * LINE.length, LINE.length, EI)
     lag, slope, curvature = static["deflection"], static["slope"], static["curvature"]
     omega = ALPHA * traj.time
     centrifugal = STEEL.density * omega**2 / (2.0 * STEEL.youngs_modulus)
-    print(f"\nspin about z, {len(traj.steps)} steps: max |r - Q R| = {dev[:, 0].max():.3e} m "
+    print(f"\nspin about z, {integrator['integrator']}, {len(traj.steps)} steps: max |r - Q R| = {dev[:, 0].max():.3e} m "
           f"(static lag {lag:.3e}, ratio {dev[:, 0].max() / lag:.2f}); max frame deviation {dev[:, 1].max():.3e} "
           f"(static slope {slope:.3e}); clamp frame {dev[:, 2].max():.1e}; max |e| {dev[:, 3].max():.2e} "
           f"(centrifugal at the end {centrifugal[-1]:.2e}); max |rho3| {dev[:, 6].max():.3e} 1/m "
