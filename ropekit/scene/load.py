@@ -186,8 +186,9 @@ def _dynamic(p: dict) -> DynamicSettings:
         duration=p["duration"], dt=p["dt"], fps=p["fps"], integrator=p["integrator"],
         rho_inf=1.0 if p["rho_inf"] is None else p["rho_inf"], adaptive=p["adaptive"], start=p["start"],
         initial_velocity=_array(p["initial_velocity"]), dt_min=p["dt_min"], dt_max=p["dt_max"],
-        target_iterations=p["target_iterations"], max_iterations=p["max_iterations"],
-        residual_tolerance=p["tolerance"], line_search=p["line_search"], chart=p["chart"], static=static,
+        target_iterations=p["target_iterations"], error_tolerance=p["error_tolerance"],
+        max_iterations=p["max_iterations"], residual_tolerance=p["tolerance"], line_search=p["line_search"],
+        chart=p["chart"], static=static,
     )
 
 

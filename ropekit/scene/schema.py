@@ -851,6 +851,9 @@ _DYNAMIC = Table((
     Field("dt_max", POSITIVE, None, "s", "Largest step (default: one frame, 1 / fps)."),
     Field("target_iterations", Integer(1, 10_000), _DYNAMIC_DEFAULTS.target_iterations, "",
           "Newton iterations per step that the adaptive step size aims at."),
+    Field("error_tolerance", POSITIVE, _DYNAMIC_DEFAULTS.error_tolerance, "-",
+          "Local position error per step that the adaptive step size keeps below, relative to the "
+          "longest rod (the Newmark estimate of Zienkiewicz & Xie)."),
     Field("max_iterations", Integer(1, 10_000), _DYNAMIC_DEFAULTS.max_iterations, "",
           "Newton iterations per step before the step is cut."),
     Field("tolerance", POSITIVE, _DYNAMIC_DEFAULTS.residual_tolerance, "-",

@@ -92,7 +92,8 @@ class DynamicSettings:
 class State:
     """Unknowns q (ndof,), their rates v and accelerations a, at time t [s], in the frame
     chart `chart`; `reaction` is the balance residual at the accepted solution (nonzero only
-    where supports act)."""
+    where supports act); `force` the static residual F_int - R (+ contact) at q, kept from the
+    step's last Newton evaluation for generalized-alpha's next step."""
 
     q: np.ndarray
     v: np.ndarray
@@ -101,6 +102,7 @@ class State:
     chart: Chart
     reaction: np.ndarray | None = None
     energy: dict | None = None  # energies() of this state, once computed
+    force: np.ndarray | None = None
 
 
 def coefficients(settings: DynamicSettings) -> tuple[float, float, float, float]:
@@ -194,7 +196,10 @@ class DynamicSolver:
         # objective. Under a large rotation that chord shortens the rod (a blade turning 0.04
         # rad per step: r dtheta^2 / 8, which EA turned into 500 N of axial force against the
         # true 1.6 N). For linear forces the two are the same (Chung & Hulbert 1993).
-        start_force = self.problem.residual(q0, 1.0, chart) if af else None
+        start_force = None
+        if af:
+            start_force = state.force if state.force is not None else self.problem.residual(q0, 1.0, chart)
+        last = {}  # the last evaluation's static residual, which the next step starts from
 
         def balance(x, with_tangent):
             a1, v1 = kinematics(x)
@@ -204,6 +209,7 @@ class DynamicSolver:
                 k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af)
             else:
                 r, k = self.problem.residual(x, 1.0, chart), None
+            last.update(x=x, force=r)
             if af:
                 r = (1.0 - af) * r + af * start_force
             r = r + inertia
@@ -239,7 +245,8 @@ class DynamicSolver:
         reaction = info.pop("residual_vector")
         previous = state.reaction if state.reaction is not None else reaction
         info["driver_work"] = float(0.5 * (reaction + previous) @ (q1 - q0))
-        new = State(q1, v1, a1, t1, chart, reaction)
+        force = last["force"] if af and np.array_equal(last["x"], q1) else None
+        new = State(q1, v1, a1, t1, chart, reaction, force=force)
         self.check_energy(state, new, info["driver_work"])
         new, info["reanchored"] = self.reanchor(new)
         return new, info
@@ -277,7 +284,7 @@ class DynamicSolver:
         angular velocities, phi and its rates re-expressed."""
         chart = state.chart.follow(self.model.mesh, state.q)
         if chart is not state.chart:
-            state = replace(state, chart=chart)
+            state = replace(state, chart=chart, force=None)  # a force in the old chart's unknowns
         if self.anchoring is None:
             return state, 0
         moved = self.anchoring.reanchor(state.chart, state.q, state.v, state.a)

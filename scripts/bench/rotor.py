@@ -5,11 +5,13 @@ steps, failed (retried) steps, Newton iterations, and the tip's vertical displac
 at the output frames (100 per second) against a fine-step reference computed in the same run
 (the scene with dt_max = 0.5 ms): the largest difference relative to the initial sag (12.6 cm).
 
-Side by side in the same run, two baselines: the paper's reported cost (Duan, Li & Pai 2013,
-5.3: about 1.5 s per step in MATLAB on a 2.26 GHz laptop, at an average step of 1.2 ms, i.e.
-about 3333 steps for the 4 s), as a constant; and ropekit itself with a fixed step of 1.2 ms,
-the paper's average (a step that would cross an output frame, every 10 ms, is shortened to
-land on it, so this takes 9 steps per frame, 3600 in all). The goal of the issue: the whole
+The scene steps with generalized-alpha (rho_inf = 0.8); the reference and the baselines step
+with the paper's Newmark. Side by side in the same run, three baselines: the paper's reported
+cost (Duan, Li & Pai 2013, 5.3: about 1.5 s per step in MATLAB on a 2.26 GHz laptop, at an
+average step of 1.2 ms, i.e. about 3333 steps for the 4 s), as a constant; ropekit with Newmark
+and adaptive steps (the scene before it moved to generalized-alpha); and ropekit with Newmark
+and a fixed step of 1.2 ms, the paper's average (a step that would cross an output frame, every
+10 ms, is shortened to land on it, so this takes 9 steps per frame, 3600 in all). The goal of the issue: the whole
 spin-up in under 2 s of wall time with the tip history within 1% of the fine-step reference.
 
     python scripts/bench/rotor.py [--reference-dt 5e-4] [--check-reference]
@@ -97,17 +99,22 @@ def main() -> None:
     solve_dynamic(model, replace(base, duration=0.05))  # compile and warm caches
 
     shipped = run("scene as shipped", base, model)
-    fixed = run("baseline: fixed dt = 1.2 ms (the paper's average step)",
-                replace(base, adaptive=False, dt=PAPER_AVERAGE_DT, dt_max=PAPER_AVERAGE_DT), model)
+    # the baselines and the reference step with the paper's integrator, Newmark average acceleration
+    newmark = replace(base, integrator="newmark", rho_inf=1.0)
+    adaptive_newmark = run("baseline: Newmark with adaptive steps (error tolerance 1e-4)",
+                           replace(newmark, error_tolerance=1e-4), model)
+    fixed = run("baseline: Newmark, fixed dt = 1.2 ms (the paper's average step)",
+                replace(newmark, adaptive=False, dt=PAPER_AVERAGE_DT, dt_max=PAPER_AVERAGE_DT), model)
     h = args.reference_dt
-    reference = run(f"reference: dt_max = {h * 1e3:g} ms", replace(base, dt=min(base.dt, h), dt_max=h), model)
-    runs = [shipped, fixed]
+    reference = run(f"reference: Newmark, dt_max = {h * 1e3:g} ms", replace(newmark, dt=min(base.dt, h), dt_max=h,
+                                                                           error_tolerance=1e-4), model)
+    runs = [shipped, adaptive_newmark, fixed]
     for r in runs:
         compare(r, reference)
     runs.append(reference)
     if args.check_reference:
-        finer = run(f"reference check: dt_max = {h * 500:g} ms", replace(base, dt=min(base.dt, h / 2), dt_max=h / 2),
-                    model)
+        finer = run(f"reference check: Newmark, dt_max = {h * 500:g} ms",
+                    replace(newmark, dt=min(base.dt, h / 2), dt_max=h / 2, error_tolerance=1e-4), model)
         compare(reference, finer)  # the reference's own error, against half its step
         runs.append(finer)
     for r in runs:
@@ -124,6 +131,10 @@ def main() -> None:
         "tip_z_max_difference_relative_to_sag": shipped["tip_z_max_difference_relative_to_sag"],
         "reference_wall_seconds": reference["wall_seconds"],
         "reference_steps": reference["steps"],
+        "baseline_newmark_adaptive_wall_seconds": adaptive_newmark["wall_seconds"],
+        "baseline_newmark_adaptive_steps": adaptive_newmark["steps"],
+        "baseline_newmark_adaptive_tip_z_max_difference_relative_to_sag":
+            adaptive_newmark["tip_z_max_difference_relative_to_sag"],
         "baseline_fixed_1p2ms_wall_seconds": fixed["wall_seconds"],
         "baseline_fixed_1p2ms_steps": fixed["steps"],
         "baseline_fixed_1p2ms_tip_z_max_difference_relative_to_sag": fixed["tip_z_max_difference_relative_to_sag"],
@@ -131,6 +142,7 @@ def main() -> None:
         "baseline_paper_steps": paper_steps,
         "speedup_vs_paper": PAPER_SECONDS_PER_STEP * paper_steps / shipped["wall_seconds"],
         "speedup_vs_fixed_1p2ms": fixed["wall_seconds"] / shipped["wall_seconds"],
+        "speedup_vs_newmark_adaptive": adaptive_newmark["wall_seconds"] / shipped["wall_seconds"],
         "goal_wall_seconds": GOAL_WALL_SECONDS,
         "goal_history_error": GOAL_HISTORY_ERROR,
         "goal_wall_met": shipped["wall_seconds"] < GOAL_WALL_SECONDS,
