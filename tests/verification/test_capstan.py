@@ -20,6 +20,7 @@ CYLINDER = 0.1  # [m] radius, axis along y
 RADIUS = 0.001  # [m] of the rope
 TAIL = 0.12  # [m] of straight rope on either side of the wrap
 RAMP = 0.04  # [m] over which the reference curvature eases from 0 to 1 / rho
+ELEMENT = 0.02  # [m] element length
 ROPE = rk.Material.from_moduli(2e8, poisson_ratio=0.4, density=1000.0)
 T_HOLD = 2.0  # [N]
 HOLD, EASE, DURATION = 0.02, 0.05, 0.25  # [s] still, then easing into the pull, the whole run
@@ -70,16 +71,17 @@ def _pull(start: np.ndarray, direction: np.ndarray) -> rk.Keyframes:
 
 
 def _tension_ratio(mu: float, theta: float):
+    """T_load / T_hold of the two legs at the start and on every frame of the steady slide,
+    and the trajectory."""
     vertices, faces = _cylinder()
     settings = ContactSettings(segments=4, slip_speed=1e-4)
     dhat = rk.Model([rk.Rod("probe", rk.Line([0, 0, 1], [1, 0, 1]), rk.circle(2 * RADIUS), ROPE, 2)],
                     colliders=[MeshCollider(vertices=vertices, faces=faces)], contact=settings).contact_system.dhat
     # the contact chords (a quarter element each) cut inside the wrap by their sagitta: start clear of it
-    element = 0.02
-    rho = CYLINDER + RADIUS + (element / 4) ** 2 / (8 * CYLINDER) + 0.5 * dhat
+    rho = CYLINDER + RADIUS + (ELEMENT / 4) ** 2 / (8 * CYLINDER) + 0.5 * dhat
     centerline, t1 = _wrapped_centerline(theta, rho)
     t0 = t1 * [1.0, 1.0, -1.0]  # the start's tangent, by the wrap's mirror symmetry
-    rope = rk.Rod("rope", centerline, rk.circle(2 * RADIUS), ROPE, round(centerline.length / element),
+    rope = rk.Rod("rope", centerline, rk.circle(2 * RADIUS), ROPE, round(centerline.length / ELEMENT),
                   rest_shape="straight")
     end = centerline.evaluate(np.array([rope.length])).positions[0]
     model = rk.Model([rope], loads=[rk.PointForce("rope", "start", -T_HOLD * t0)],
