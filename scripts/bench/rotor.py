@@ -99,22 +99,22 @@ def main() -> None:
     solve_dynamic(model, replace(base, duration=0.05))  # compile and warm caches
 
     shipped = run("scene as shipped", base, model)
-    # the baselines and the reference step with the paper's integrator, Newmark average acceleration
-    newmark = replace(base, integrator="newmark", rho_inf=1.0)
-    adaptive_newmark = run("baseline: Newmark with adaptive steps (error tolerance 1e-4)",
-                           replace(newmark, error_tolerance=1e-4), model)
+    # the baselines and the reference step with the paper's integrator, Newmark average acceleration,
+    # at the default error tolerance (1e-4; the fixed-step baseline has no error control)
+    newmark = replace(base, integrator="newmark", rho_inf=1.0, error_tolerance=1e-4)
+    adaptive_newmark = run("baseline: Newmark with adaptive steps (error tolerance 1e-4)", newmark, model)
     fixed = run("baseline: Newmark, fixed dt = 1.2 ms (the paper's average step)",
                 replace(newmark, adaptive=False, dt=PAPER_AVERAGE_DT, dt_max=PAPER_AVERAGE_DT), model)
     h = args.reference_dt
-    reference = run(f"reference: Newmark, dt_max = {h * 1e3:g} ms", replace(newmark, dt=min(base.dt, h), dt_max=h,
-                                                                           error_tolerance=1e-4), model)
+    reference = run(f"reference: Newmark, dt_max = {h * 1e3:g} ms", replace(newmark, dt=min(base.dt, h), dt_max=h),
+                    model)
     runs = [shipped, adaptive_newmark, fixed]
     for r in runs:
         compare(r, reference)
     runs.append(reference)
     if args.check_reference:
         finer = run(f"reference check: Newmark, dt_max = {h * 500:g} ms",
-                    replace(newmark, dt=min(base.dt, h / 2), dt_max=h / 2, error_tolerance=1e-4), model)
+                    replace(newmark, dt=min(base.dt, h / 2), dt_max=h / 2), model)
         compare(reference, finer)  # the reference's own error, against half its step
         runs.append(finer)
     for r in runs:
