@@ -9,6 +9,8 @@ strand, the paper's 20-element blade) when done through scipy.sparse.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
@@ -73,6 +75,75 @@ def _reduce_banded(blocks, dofs, indptr, indices, data, upper, ab):
                         ab[upper + ca - cb, cb] += v * data[kb]
 
 
+@njit(cache=True, nogil=True)
+def _reduce_element_upper(e, blocks, dofs, indptr, indices, data, upper, ab):
+    """abt (m, upper + 1) += the upper triangle of Z^T B_e Z: column j's band, rows j - upper
+    to j, is abt[j] (contiguous, as the Cholesky of linear.py reads it)."""
+    for a in range(14):
+        da = dofs[e, a]
+        for ka in range(indptr[da], indptr[da + 1]):
+            ca, za = indices[ka], data[ka]
+            for b in range(14):
+                v = za * blocks[e, a, b]
+                if v == 0.0:
+                    continue
+                db = dofs[e, b]
+                for kb in range(indptr[db], indptr[db + 1]):
+                    cb = indices[kb]
+                    if ca <= cb:
+                        ab[cb, upper + ca - cb] += v * data[kb]
+
+
+@njit(cache=True, parallel=True)
+def _reduce_chains_parallel(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
+    """_reduce_element_upper over every element, the chains in parallel: a chain's elements
+    touch only its own columns."""
+    for c in prange(element_ptr.size - 1):
+        for i in range(element_ptr[c], element_ptr[c + 1]):
+            _reduce_element_upper(element_order[i], blocks, dofs, indptr, indices, data, upper, ab)
+
+
+@njit(cache=True)
+def _reduce_chains_serial(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
+    for i in range(element_order.size):
+        _reduce_element_upper(element_order[i], blocks, dofs, indptr, indices, data, upper, ab)
+
+
+@njit(cache=True)
+def _element_columns(dofs, indptr, indices, lo, hi):
+    """The lowest and highest reduced column (lo, hi: (E,)) each element touches; -1 for none."""
+    for e in range(dofs.shape[0]):
+        lo[e], hi[e] = -1, -1
+        for a in range(14):
+            d = dofs[e, a]
+            for k in range(indptr[d], indptr[d + 1]):
+                c = indices[k]
+                if lo[e] < 0 or c < lo[e]:
+                    lo[e] = c
+                hi[e] = max(hi[e], c)
+
+
+def chains(dofs: np.ndarray, indptr: np.ndarray, indices: np.ndarray, m: int):
+    """The independent diagonal blocks of Z^T (sum of blocks) Z: the strands of a groom, the
+    separate ropes of a scene. Returns (column_ptr (C + 1,): chain c owns the reduced columns
+    column_ptr[c] to column_ptr[c + 1]; element_ptr (C + 1,) and element_order (E',): chain c's
+    elements are element_order[element_ptr[c]:element_ptr[c + 1]]; elements with no free
+    unknown are in none)."""
+    lo, hi = np.empty(len(dofs), np.int64), np.empty(len(dofs), np.int64)
+    _element_columns(dofs, indptr, indices, lo, hi)
+    used = np.flatnonzero(hi >= 0)
+    # column c is tied to c - 1 when some element spans both
+    ties = np.zeros(m + 1, np.int64)
+    np.add.at(ties, lo[used] + 1, 1)
+    np.add.at(ties, hi[used] + 1, -1)
+    starts = np.flatnonzero(np.cumsum(ties)[:m] == 0)
+    column_ptr = np.append(starts, m)
+    chain = np.searchsorted(starts, lo[used], side="right") - 1
+    order = np.argsort(chain, kind="stable")
+    element_ptr = np.searchsorted(chain[order], np.arange(len(starts) + 1))
+    return column_ptr, element_ptr, used[order]
+
+
 @njit(cache=True)
 def _reduce_entries(rows, cols, vals, indptr, indices, data, upper, ab):
     """ab += Z^T A Z for A given as coordinate entries."""
@@ -123,16 +194,18 @@ class BlockMatrix:
             out += self.extra @ x
         return out
 
-    def combine(self, scale: float, other: "BlockMatrix", other_scale: float = 1.0) -> "BlockMatrix":
-        """scale * self + other_scale * other (same element DOFs)."""
+    def combine(self, scale: float, other: "BlockMatrix", other_scale: float = 1.0,
+                out: np.ndarray | None = None) -> "BlockMatrix":
+        """scale * self + other_scale * other (same element DOFs); its blocks written into `out`
+        when given (which may be either operand's blocks: a groom's tangent is 19 MB)."""
         extra = [s * m.extra for s, m in ((scale, self), (other_scale, other)) if m.extra is not None]
         total = None
         for e in extra:
             total = e.tocsr() if total is None else total + e.tocsr()
+        blocks = np.empty_like(self.blocks) if out is None else out
         if len(self.blocks) < PARALLEL_BLOCKS:
-            blocks = scale * self.blocks + other_scale * other.blocks
+            np.add(scale * self.blocks, other_scale * other.blocks, out=blocks)
         else:
-            blocks = np.empty_like(self.blocks)
             _scaled_sum(float(scale), self.blocks, float(other_scale), np.ascontiguousarray(other.blocks), blocks)
         return BlockMatrix(blocks, self.dofs, self.shape[0], None if total is None else total.tocoo())
 
@@ -157,6 +230,7 @@ class ReducedOperator:
         z.sort_indices()
         self.indptr, self.indices, self.data = z.indptr, z.indices, z.data
         self.n, self.m = z.shape
+        self.element_dofs = element_dofs
         self.lower, self.upper = _band_of(element_dofs, self.indptr, self.indices)
         self.banded = max(self.lower, self.upper) <= MAX_BANDWIDTH
 
@@ -187,6 +261,20 @@ class ReducedOperator:
         keep = used[extra.row] & used[extra.col]
         r, c = extra.row[keep], extra.col[keep]
         return bool(np.all(hi[r] - lo[c] <= self.upper) and np.all(lo[r] - hi[c] >= -self.lower))
+
+    @cached_property
+    def chains(self):
+        """(column_ptr, element_ptr, element_order) of `chains` for this basis and mesh."""
+        return chains(self.element_dofs, self.indptr, self.indices, self.m)
+
+    def reduce_upper(self, matrix: BlockMatrix) -> np.ndarray:
+        """The upper band of a symmetric Z^T A Z of element blocks only (no extra entries),
+        column by column: (m, upper + 1), column j's rows j - upper to j in row j."""
+        ab = np.zeros((self.m, self.upper + 1))
+        _, element_ptr, order = self.chains
+        kernel = _reduce_chains_parallel if len(order) >= PARALLEL_BLOCKS else _reduce_chains_serial
+        kernel(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order, ab)
+        return ab
 
     def reduce_banded(self, matrix: BlockMatrix) -> np.ndarray:
         """Z^T A Z in LAPACK banded layout, (lower + upper + 1, m); extra entries must stay in

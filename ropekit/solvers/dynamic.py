@@ -206,7 +206,7 @@ class DynamicSolver:
             inertia = self.mass @ ((1.0 - am) * a1 + am * a0 + alpha * ((1.0 - af) * v1 + af * v0))
             if with_tangent:
                 r, k = self.problem.residual_and_tangent(x, 1.0, chart)
-                k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af)
+                k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af, out=k.blocks)
             else:
                 r, k = self.problem.residual(x, 1.0, chart), None
             last.update(x=x, force=r)

@@ -1,9 +1,12 @@
-"""Linear solves of the reduced tangent: banded LU where the unknowns form a chain.
+"""Linear solves of the reduced tangent: banded Cholesky or LU where the unknowns form chains.
 
 The unknowns of an open rod, numbered node after node, give a tangent of bandwidth 13, and a
-banded LU (LAPACK gbsv) costs O(n) and beats a general sparse LU. Rings, joints and contact
-couple far-apart unknowns; a reverse Cuthill-McKee ordering usually restores a narrow band, and
-otherwise the general sparse LU takes over.
+banded factorization costs O(n) and beats a general sparse LU. A symmetric positive definite
+tangent (most dynamic steps) is factored by a compiled banded Cholesky, each independent chain
+of unknowns (a groom's strands, a scene's separate ropes) on its own and the chains in
+parallel; any other by LAPACK's banded LU. Rings, joints and contact couple far-apart unknowns;
+a reverse Cuthill-McKee ordering usually restores a narrow band, and otherwise the general
+sparse LU takes over.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
+from numba import njit, prange
 from scipy.linalg import lapack
 
 from ..fem.blocks import MAX_BANDWIDTH, BlockMatrix, ReducedOperator
@@ -43,14 +47,65 @@ def solve_banded(ab: np.ndarray, lower: int, upper: int, rhs: np.ndarray) -> np.
     return x
 
 
-def solve_banded_spd(ab: np.ndarray, upper: int, rhs: np.ndarray) -> np.ndarray | None:
-    """x with A x = rhs for a symmetric A in LAPACK banded layout (2 upper + 1, n), by banded
-    Cholesky (LAPACK pbsv on the upper band: a quarter of gbsv's work); None when A is not
-    positive definite."""
-    _, x, info = lapack.dpbsv(ab[: upper + 1], rhs, lower=0, overwrite_ab=False, overwrite_b=False)
-    if info < 0:
-        raise ValueError(f"illegal value in argument {-info} of pbsv")
-    return x if info == 0 else None
+@njit(cache=True, nogil=True)
+def _cholesky_solve(abt, u, c0, c1, b, x):
+    """Solve the block of columns c0 to c1 of A x = b (b, x: (n, k), k right-hand sides) in place
+    by banded Cholesky A = U^T U: abt (n, u + 1) holds column j's upper band, A[i, j] at
+    abt[j, u + i - j] for j - u <= i <= j, and is overwritten by U. False (and x undefined) when
+    the block is not positive definite."""
+    for j in range(c0, c1):
+        i0 = max(c0, j - u)
+        for i in range(i0, j + 1):
+            s = abt[j, u + i - j]
+            for k in range(max(i0, i - u), i):
+                s -= abt[i, u + k - i] * abt[j, u + k - j]
+            if i < j:
+                abt[j, u + i - j] = s / abt[i, u]
+            elif s > 0.0:
+                abt[j, u] = np.sqrt(s)
+            else:
+                return False
+    for r in range(b.shape[1]):
+        for j in range(c0, c1):  # U^T y = b
+            s = b[j, r]
+            for k in range(max(c0, j - u), j):
+                s -= abt[j, u + k - j] * x[k, r]
+            x[j, r] = s / abt[j, u]
+        for j in range(c1 - 1, c0 - 1, -1):  # U x = y
+            s = x[j, r]
+            for k in range(j + 1, min(c1, j + u + 1)):
+                s -= abt[k, u + j - k] * x[k, r]
+            x[j, r] = s / abt[j, u]
+    return True
+
+
+@njit(cache=True, parallel=True)
+def _cholesky_chains(abt, u, column_ptr, b, x, ok):
+    for c in prange(column_ptr.size - 1):
+        ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
+
+
+@njit(cache=True)
+def _cholesky_chain(abt, u, column_ptr, b, x, ok):
+    ok[0] = _cholesky_solve(abt, u, column_ptr[0], column_ptr[1], b, x)
+
+
+def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
+                     column_ptr: np.ndarray | None = None) -> np.ndarray | None:
+    """x with A x = rhs (n,) or (n, k) for a symmetric A given by its upper band column by
+    column, abt (n, upper + 1) with A[i, j] at abt[j, upper + i - j], by banded Cholesky (a
+    quarter of the LU's work); the independent diagonal blocks starting at column_ptr (default:
+    one block), e.g. a groom's strands, in parallel. None when A is not positive definite.
+    abt is overwritten."""
+    n = abt.shape[0]
+    if column_ptr is None:
+        column_ptr = np.array([0, n], dtype=np.int64)
+    b = np.ascontiguousarray(rhs, dtype=float).reshape(n, -1)
+    x = np.empty_like(b)
+    ok = np.empty(column_ptr.size - 1, dtype=np.bool_)
+    kernel = _cholesky_chain if column_ptr.size == 2 else _cholesky_chains
+    kernel(abt, upper, column_ptr, b, x, ok)
+    return x.reshape(np.shape(rhs)) if ok.all() else None
 
 
 def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
@@ -97,15 +152,14 @@ class ReducedSystem:
         if op.m == 0:
             return np.zeros(0)
         if isinstance(matrix, BlockMatrix) and op.banded and op.fits(matrix.extra):
-            ab = op.reduce_banded(matrix)
             # element, mass and damping blocks are symmetric; loads and contact that are not come
             # as extra entries. A symmetric tangent is positive definite in most dynamic steps
-            # and away from buckling, and then Cholesky solves it; else the LU does.
+            # and away from buckling, and then Cholesky solves it, chain by chain; else the LU does.
             if matrix.extra is None and op.lower == op.upper:
-                x = solve_banded_spd(ab, op.upper, rhs)
+                x = solve_banded_spd(op.reduce_upper(matrix), op.upper, rhs, op.chains[0])
                 if x is not None:
                     return x
-            return solve_banded(ab, op.lower, op.upper, rhs)
+            return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)
         if self._zt is None:
             self._zt = self.basis.T.tocsr()
         full = matrix.tocsr() if isinstance(matrix, BlockMatrix) else matrix

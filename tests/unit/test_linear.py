@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ropekit.fem.blocks import BlockMatrix
 from ropekit.solvers.linear import ReducedSystem, solve_banded, solve_banded_spd
@@ -22,6 +23,7 @@ def _chain_blocks(elements: int, shift: float, seed: int = 0) -> BlockMatrix:
 
 
 def _banded(dense: np.ndarray, width: int) -> np.ndarray:
+    """LAPACK's general band layout (2 width + 1, n), as the LU reads it."""
     n = len(dense)
     ab = np.zeros((2 * width + 1, n))
     for i in range(n):
@@ -30,19 +32,44 @@ def _banded(dense: np.ndarray, width: int) -> np.ndarray:
     return ab
 
 
+def _upper_columns(dense: np.ndarray, width: int) -> np.ndarray:
+    """The upper band column by column (n, width + 1), as the Cholesky reads it."""
+    n = len(dense)
+    abt = np.zeros((n, width + 1))
+    for j in range(n):
+        for i in range(max(0, j - width), j + 1):
+            abt[j, width + i - j] = dense[i, j]
+    return abt
+
+
 def test_cholesky_matches_lu_and_dense_on_a_positive_definite_band():
     dense = _chain_blocks(20, 1.0).tocsr().toarray()
     rhs = np.random.default_rng(1).normal(size=len(dense))
-    ab = _banded(dense, 13)
     expected = np.linalg.solve(dense, rhs)
-    for x in (solve_banded_spd(ab, 13, rhs), solve_banded(ab, 13, 13, rhs)):
+    for x in (solve_banded_spd(_upper_columns(dense, 13), 13, rhs), solve_banded(_banded(dense, 13), 13, 13, rhs)):
         assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+
+
+def test_cholesky_solves_independent_chains_apart():
+    """Two uncoupled chains given as one band with their column ranges: each solved on its own
+    (in parallel) gives the dense solve of the whole; an indefinite second chain is declined."""
+    first, second = (_chain_blocks(8, 1.0, seed=s).tocsr().toarray() for s in (4, 5))
+    n1 = len(first)
+    columns = np.array([0, n1, n1 + len(second)])
+    rhs = np.random.default_rng(6).normal(size=columns[-1])
+    dense = np.zeros((columns[-1], columns[-1]))
+    dense[:n1, :n1], dense[n1:, n1:] = first, second
+    x = solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns)
+    expected = np.linalg.solve(dense, rhs)
+    assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+    dense[n1:, n1:] = _chain_blocks(8, -1.0, seed=5).tocsr().toarray()
+    assert solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns) is None
 
 
 def test_cholesky_declines_an_indefinite_band():
     dense = _chain_blocks(20, -1.0).tocsr().toarray()
     assert np.min(np.linalg.eigvalsh(dense)) < 0
-    assert solve_banded_spd(_banded(dense, 13), 13, np.ones(len(dense))) is None
+    assert solve_banded_spd(_upper_columns(dense, 13), 13, np.ones(len(dense))) is None
 
 
 def test_reduced_system_solves_definite_and_indefinite_tangents():
@@ -58,3 +85,33 @@ def test_reduced_system_solves_definite_and_indefinite_tangents():
         expected = np.linalg.solve(reduced, rhs)
         x = system.solve(k, rhs)
         assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+
+
+def test_reduced_system_splits_strands_into_chains():
+    """40 separate 12-element strands, each clamped at its first node (480 elements: the
+    parallel reduction): one chain per strand, and the solve matches a sparse direct solve."""
+    strands, elements = 40, 12
+    nodes = elements + 1
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(strands * elements, 14, 14))
+    blocks = a @ a.transpose(0, 2, 1) / 14.0 + np.eye(14)
+    first = 7 * nodes * np.arange(strands)
+    dofs = (first[:, None, None] + 7 * np.arange(elements)[None, :, None] + np.arange(14)).reshape(-1, 14)
+    k = BlockMatrix(blocks, dofs.astype(np.int64), 7 * nodes * strands)
+    free = np.setdiff1d(np.arange(k.shape[0]), (first[:, None] + np.arange(7)).ravel())
+    basis = sp.identity(k.shape[0], format="csr")[:, free]
+    system = ReducedSystem(basis, k.dofs)
+    assert len(system.operator.chains[0]) - 1 == strands
+    rhs = rng.normal(size=len(free))
+    expected = sp.linalg.spsolve((basis.T @ k.tocsr() @ basis).tocsc(), rhs)
+    x = system.solve(k, rhs)
+    assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+
+
+def test_cholesky_takes_several_right_hand_sides():
+    dense = _chain_blocks(10, 1.0, seed=8).tocsr().toarray()
+    rhs = np.random.default_rng(9).normal(size=(len(dense), 2))
+    x = solve_banded_spd(_upper_columns(dense, 13), 13, rhs)
+    expected = np.linalg.solve(dense, rhs)
+    assert x.shape == rhs.shape
+    assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
