@@ -1,26 +1,17 @@
 """Global assembly: internal force vector and sparse tangent stiffness over all elements.
 
 The sparsity pattern is fixed by the mesh, so the scatter of element blocks into CSR storage is
-computed once and each assembly is a single pass over the (E, 14, 14) block array.
+computed once (blocks.csr_pattern) and each assembly is a single pass over the (E, 14, 14) block
+array.
 """
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
 
-from .blocks import BlockMatrix
+from .blocks import BlockMatrix, blocks_to_csr
 from .element import element_forces
-
-
-@njit(cache=True)
-def _scatter(target_index, values, out):
-    out[:] = 0.0
-    for i in range(values.size):
-        out[target_index[i]] += values[i]
 
 
 _NO_TANGENT = np.zeros((1, 14, 14))
@@ -41,19 +32,6 @@ class Assembler:
         # the energy of the last evaluation: a solver asks for the energy of the state its
         # Newton iteration has just evaluated (the dynamic energy check), which then costs nothing
         self._last = (None, None, 0.0)
-
-    @cached_property
-    def _pattern(self):
-        """The CSR pattern of the mesh and where each block entry lands in it: built only when
-        a CSR tangent is asked for (the solvers reduce element blocks directly)."""
-        n = self.mesh.dof_count
-        d = self.mesh.element_dofs
-        rows = np.repeat(d, 14, axis=1).ravel()
-        cols = np.tile(d, (1, 14)).ravel()
-        unique, target = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
-        rows, cols = unique // n, unique % n
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
-        return target, cols, indptr
 
     def _evaluate(self, q, chart, fe, ke, tangent):
         m = self.mesh
@@ -88,11 +66,7 @@ class Assembler:
 
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
         """Sum element blocks (E, 14, 14) into a global CSR matrix of the mesh's pattern."""
-        n = self.mesh.dof_count
-        target, cols, indptr = self._pattern
-        data = np.empty(len(cols))
-        _scatter(target, np.ascontiguousarray(blocks).ravel(), data)
-        return sp.csr_matrix((data, cols, indptr), shape=(n, n))
+        return blocks_to_csr(blocks, self.mesh.element_dofs, self.mesh.dof_count)
 
     def force_and_blocks(self, q: np.ndarray, chart=None) -> tuple[np.ndarray, BlockMatrix]:
         """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays)."""

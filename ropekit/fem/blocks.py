@@ -174,6 +174,44 @@ def _apply(indptr, indices, data, y, out):
         out[i] = acc
 
 
+@njit(cache=True)
+def _scatter(target_index, values, out):
+    out[:] = 0.0
+    for i in range(values.size):
+        out[target_index[i]] += values[i]
+
+
+_PATTERNS: dict[int, tuple] = {}
+"""csr_pattern's results for the last few element DOF arrays, by id, each with its array (which
+keeps that id from being reused)."""
+
+
+def csr_pattern(dofs: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(target, indices, indptr): the n x n CSR pattern of sum_e P_e^T B_e P_e over the element
+    DOFs `dofs` (E, 14) and where each block entry lands in its data. Cached: every tangent of
+    a run shares its mesh's element DOFs, which are never changed in place."""
+    hit = _PATTERNS.get(id(dofs))
+    if hit is not None and hit[0] is dofs and hit[1] == n:
+        return hit[2]
+    rows = np.repeat(dofs, 14, axis=1).ravel()
+    cols = np.tile(dofs, (1, 14)).ravel()
+    unique, target = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(unique // n, minlength=n))])
+    pattern = (target, unique % n, indptr)
+    if len(_PATTERNS) >= 8:
+        _PATTERNS.pop(next(iter(_PATTERNS)))
+    _PATTERNS[id(dofs)] = (dofs, n, pattern)
+    return pattern
+
+
+def blocks_to_csr(blocks: np.ndarray, dofs: np.ndarray, n: int) -> sp.csr_matrix:
+    """sum_e P_e^T blocks[e] P_e as an n x n CSR matrix."""
+    target, indices, indptr = csr_pattern(dofs, n)
+    data = np.empty(len(indices))
+    _scatter(target, np.ascontiguousarray(blocks).ravel(), data)
+    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
+
+
 PARALLEL_BLOCKS = 400
 """From this many blocks on, sums of block matrices run compiled on every core."""
 
@@ -210,10 +248,7 @@ class BlockMatrix:
         return BlockMatrix(blocks, self.dofs, self.shape[0], None if total is None else total.tocoo())
 
     def tocsr(self) -> sp.csr_matrix:
-        n = self.shape[0]
-        rows = np.repeat(self.dofs, 14, axis=1).ravel()
-        cols = np.tile(self.dofs, (1, 14)).ravel()
-        out = sp.csr_matrix((self.blocks.ravel(), (rows, cols)), shape=(n, n))
+        out = blocks_to_csr(self.blocks, self.dofs, self.shape[0])
         return out + self.extra.tocsr() if self.extra is not None else out
 
 

@@ -108,6 +108,34 @@ def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
     return x.reshape(np.shape(rhs)) if ok.all() else None
 
 
+LDL_RESIDUAL = 1e-10
+"""Largest residual |A x - b| of an LDL^T solve, relative to |A|_F |x| + |b|, that is kept."""
+
+
+def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
+    """x with A x = rhs for a symmetric sparse A by a sparse LDL^T with a fill-reducing (AMD)
+    ordering (qdldl), or None: A is not symmetric, a pivot vanished, or the residual shows the
+    unpivoted factorization lost accuracy (an indefinite A may). Contact couples far-apart
+    unknowns of a pile of ropes; this costs a third of the general LU there."""
+    scale = float(np.linalg.norm(csr.data))
+    asymmetry = (csr - csr.T).data
+    if asymmetry.size and np.abs(asymmetry).max() > 1e-13 * scale:
+        return None
+    import qdldl  # the one place it is used
+
+    try:
+        factor = qdldl.Solver(csr.tocsc())
+        b = np.asarray(rhs, dtype=float)
+        x = factor.solve(b) if b.ndim == 1 else np.column_stack([factor.solve(c) for c in b.T])
+    except (ValueError, RuntimeError):
+        return None
+    if not np.all(np.isfinite(x)):
+        return None
+    if np.linalg.norm(csr @ x - b) > LDL_RESIDUAL * (scale * np.linalg.norm(x) + np.linalg.norm(b)):
+        return None
+    return x
+
+
 def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
     """x with matrix @ x = rhs. Raises np.linalg.LinAlgError / RuntimeError when singular."""
     n = matrix.shape[0]
@@ -119,6 +147,9 @@ def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
     lower, upper = _bandwidths(coo)
     if max(lower, upper) <= MAX_BANDWIDTH:
         return _banded(coo, rhs, lower, upper)
+    x = _ldl_solve(csr, rhs)
+    if x is not None:
+        return x
     perm = csgraph.reverse_cuthill_mckee(csr, symmetric_mode=False)
     permuted = csr[perm][:, perm].tocoo()
     lower, upper = _bandwidths(permuted)

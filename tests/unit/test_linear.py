@@ -1,6 +1,7 @@
-"""The banded solves of the reduced tangent: Cholesky where the matrix is symmetric positive
-definite, the LU otherwise, both against a dense solve (numpy.linalg.solve, tolerance 1e-10
-relative: round-off of well-conditioned systems of a few hundred unknowns)."""
+"""The solves of the reduced tangent: banded Cholesky where the matrix is symmetric positive
+definite (chain by chain), the banded LU otherwise, the sparse LDL^T of far-coupled symmetric
+matrices, all against a dense or sparse direct solve (tolerance 1e-10 relative: round-off of
+well-conditioned systems of a few hundred unknowns)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ropekit.fem.blocks import BlockMatrix
-from ropekit.solvers.linear import ReducedSystem, solve_banded, solve_banded_spd
+from ropekit.solvers.linear import ReducedSystem, _ldl_solve, solve, solve_banded, solve_banded_spd
 
 
 def _chain_blocks(elements: int, shift: float, seed: int = 0) -> BlockMatrix:
@@ -115,3 +116,35 @@ def test_cholesky_takes_several_right_hand_sides():
     expected = np.linalg.solve(dense, rhs)
     assert x.shape == rhs.shape
     assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+
+
+def _coupled_chains(shift: float, seed: int) -> sp.csr_matrix:
+    """Two 20-element chains (147 unknowns each) plus symmetric couplings between the
+    first chain's start and the second's end: a band far wider than the banded solvers take,
+    as contact between two ropes makes it."""
+    k = _chain_blocks(20, shift, seed=seed).tocsr()
+    n = k.shape[0]
+    dense = np.zeros((2 * n, 2 * n))
+    dense[:n, :n] = dense[n:, n:] = k.toarray()
+    rng = np.random.default_rng(seed)
+    c = 0.1 * rng.normal(size=(6, 6))
+    dense[:6, -6:] += c
+    dense[-6:, :6] += c.T
+    return sp.csr_matrix(dense)
+
+
+def test_far_coupled_symmetric_systems_are_solved_by_sparse_ldl():
+    """A symmetric matrix of half-bandwidth beyond MAX_BANDWIDTH goes to the sparse LDL^T; a
+    non-symmetric one and an indefinite one still come out right (through the LU fallback
+    where the LDL^T declines)."""
+    for shift, symmetric in ((1.0, True), (-1.0, True), (1.0, False)):
+        a = _coupled_chains(shift, seed=10).tolil()
+        if not symmetric:
+            a[0, a.shape[0] - 1] += 0.5
+        a = a.tocsr()
+        rhs = np.random.default_rng(11).normal(size=a.shape[0])
+        expected = np.linalg.solve(a.toarray(), rhs)
+        x = solve(a, rhs)
+        assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+        if shift > 0:
+            assert (_ldl_solve(a, rhs) is not None) == symmetric
