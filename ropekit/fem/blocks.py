@@ -57,28 +57,11 @@ def _band_of(dofs, indptr, indices):
     return lower, upper
 
 
-@njit(cache=True)
-def _reduce_banded(blocks, dofs, indptr, indices, data, upper, ab):
-    """ab (banded, LAPACK layout with `upper` superdiagonals) += Z^T (sum of blocks) Z."""
-    for e in range(blocks.shape[0]):
-        for a in range(14):
-            da = dofs[e, a]
-            for ka in range(indptr[da], indptr[da + 1]):
-                ca, za = indices[ka], data[ka]
-                for b in range(14):
-                    v = za * blocks[e, a, b]
-                    if v == 0.0:
-                        continue
-                    db = dofs[e, b]
-                    for kb in range(indptr[db], indptr[db + 1]):
-                        cb = indices[kb]
-                        ab[upper + ca - cb, cb] += v * data[kb]
-
-
 @njit(cache=True, nogil=True)
-def _reduce_element_upper(e, blocks, dofs, indptr, indices, data, upper, ab):
-    """abt (m, upper + 1) += the upper triangle of Z^T B_e Z: column j's band, rows j - upper
-    to j, is abt[j] (contiguous, as the Cholesky of linear.py reads it)."""
+def _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, upper_columns):
+    """ab += Z^T B_e Z: all of it in LAPACK's band layout (lower + upper + 1, m), or with
+    `upper_columns` its upper triangle column by column, (m, upper + 1) with column j's rows
+    j - upper to j in ab[j] (contiguous, as the Cholesky of linear.py reads them)."""
     for a in range(14):
         da = dofs[e, a]
         for ka in range(indptr[da], indptr[da + 1]):
@@ -90,23 +73,32 @@ def _reduce_element_upper(e, blocks, dofs, indptr, indices, data, upper, ab):
                 db = dofs[e, b]
                 for kb in range(indptr[db], indptr[db + 1]):
                     cb = indices[kb]
-                    if ca <= cb:
+                    if not upper_columns:
+                        ab[upper + ca - cb, cb] += v * data[kb]
+                    elif ca <= cb:
                         ab[cb, upper + ca - cb] += v * data[kb]
+
+
+@njit(cache=True)
+def _reduce_banded(blocks, dofs, indptr, indices, data, upper, ab):
+    """ab (banded, LAPACK layout with `upper` superdiagonals) += Z^T (sum of blocks) Z."""
+    for e in range(blocks.shape[0]):
+        _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, False)
 
 
 @njit(cache=True, parallel=True)
 def _reduce_chains_parallel(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
-    """_reduce_element_upper over every element, the chains in parallel: a chain's elements
-    touch only its own columns."""
+    """The upper columns of Z^T (sum of blocks) Z (_reduce_element), the chains in parallel: a
+    chain's elements touch only its own columns."""
     for c in prange(element_ptr.size - 1):
         for i in range(element_ptr[c], element_ptr[c + 1]):
-            _reduce_element_upper(element_order[i], blocks, dofs, indptr, indices, data, upper, ab)
+            _reduce_element(element_order[i], blocks, dofs, indptr, indices, data, upper, ab, True)
 
 
 @njit(cache=True)
 def _reduce_chains_serial(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
     for i in range(element_order.size):
-        _reduce_element_upper(element_order[i], blocks, dofs, indptr, indices, data, upper, ab)
+        _reduce_element(element_order[i], blocks, dofs, indptr, indices, data, upper, ab, True)
 
 
 @njit(cache=True)
