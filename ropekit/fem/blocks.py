@@ -258,6 +258,9 @@ class ReducedOperator:
         self.indptr, self.indices, self.data = z.indptr, z.indices, z.data
         self.n, self.m = z.shape
         self.element_dofs = element_dofs
+        self.identity = bool(self.n == self.m and np.array_equal(self.indptr, np.arange(self.n + 1))
+                             and np.array_equal(self.indices, np.arange(self.n)) and np.all(self.data == 1.0))
+        """Whether Z is the identity: nothing is held."""
         self.lower, self.upper = _band_of(element_dofs, self.indptr, self.indices)
         self.banded = max(self.lower, self.upper) <= MAX_BANDWIDTH
 

@@ -118,13 +118,17 @@ def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
     unpivoted factorization lost accuracy (an indefinite A may). Contact couples far-apart
     unknowns of a pile of ropes; this costs a third of the general LU there."""
     scale = float(np.linalg.norm(csr.data))
-    asymmetry = (csr - csr.T).data
-    if asymmetry.size and np.abs(asymmetry).max() > 1e-13 * scale:
+    # a symmetric A has y.A x = x.A y; two products with fixed generic vectors tell a
+    # non-symmetric one (the residual test below is the safeguard) for a third of the cost of
+    # forming A - A^T
+    n = csr.shape[0]
+    x, y = 1.0 + 0.5 * np.sin(np.arange(n)), 1.0 + 0.5 * np.cos(1.7 * np.arange(n))
+    if abs(y @ (csr @ x) - x @ (csr @ y)) > 1e-12 * scale * np.linalg.norm(x) * np.linalg.norm(y):
         return None
     import qdldl  # the one place it is used
 
     try:
-        factor = qdldl.Solver(csr.tocsc())
+        factor = qdldl.Solver(csr.T)  # CSC storage of A^T, which is A: no conversion
         b = np.asarray(rhs, dtype=float)
         x = factor.solve(b) if b.ndim == 1 else np.column_stack([factor.solve(c) for c in b.T])
     except (ValueError, RuntimeError):
@@ -191,7 +195,9 @@ class ReducedSystem:
                 if x is not None:
                     return x
             return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)
+        full = matrix.tocsr() if isinstance(matrix, BlockMatrix) else matrix
+        if op.identity:  # nothing held (a free pile of ropes): Z^T A Z is A
+            return solve(full, rhs)
         if self._zt is None:
             self._zt = self.basis.T.tocsr()
-        full = matrix.tocsr() if isinstance(matrix, BlockMatrix) else matrix
         return solve(self._zt @ full @ self.basis, rhs)
