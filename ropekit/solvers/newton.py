@@ -20,6 +20,12 @@ GROWTH_LIMIT = 1e8
 DIVERGENCE_LIMIT = 1e6
 """From the fourth iterate on, a residual this many times the first one stops Newton early."""
 
+CONFIDENT = 0.1
+"""Newton evaluates the next iterate without its tangent when the quadratic rate of the last two
+residuals, r_k (r_k / r_(k-1))^2, predicts it below this share of the tolerance: the tangent of
+the converged iterate is never used (it is half of an element evaluation, and all of a contact
+Hessian). A prediction that fails costs one tangent evaluation at that point."""
+
 
 def line_search(residual_and_tangent: Callable, residual: Callable, system, q: np.ndarray,
                 dq: np.ndarray, norm: float):
@@ -90,6 +96,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     evaluated = None
     for it in range(settings.max_iterations + 1):
         r, k = evaluated if evaluated is not None else residual_and_tangent(q)
+        evaluated = None
         rr = system.project(r)
         norm = float(np.linalg.norm(rr))
         if not np.isfinite(norm):
@@ -101,10 +108,13 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         if it >= 3 and norm > DIVERGENCE_LIMIT * history[0]:
             break  # diverging: fail now so the caller can cut its step
         there = arrived is None or arrived()
-        if there and norm <= max(settings.residual_tolerance * scale, floor):
+        target = max(settings.residual_tolerance * scale, floor)
+        if there and norm <= target:
             return q, {"iterations": it, "residuals": history, "residual_vector": r}
         if it == settings.max_iterations:
             break
+        if k is None:  # evaluated without its tangent on a prediction of convergence that failed
+            r, k = residual_and_tangent(q)
         try:
             dy = system.solve(k, -rr)
         except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular factor
@@ -116,11 +126,16 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             free = step_limit(q, dq)
             if free < 1.0:
                 dq = free * dq
+        converging = arrived is None and len(history) >= 2 and history[-2] > 0.0 and \
+            history[-1] * (history[-1] / history[-2]) ** 2 < CONFIDENT * target
+        evaluate = (lambda x: (residual(x), None)) if converging else residual_and_tangent
         if settings.line_search:
-            alpha, evaluated = line_search(residual_and_tangent, residual, system, q, dq, norm)
+            alpha, evaluated = line_search(evaluate, residual, system, q, dq, norm)
         else:
-            alpha, evaluated = 1.0, None
+            alpha = 1.0
         q = q + alpha * dq
+        if evaluated is None and not settings.line_search:
+            evaluated = evaluate(q)
         if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
                 norm <= 1e3 * settings.residual_tolerance * scale and (arrived is None or arrived()):
             r_final = evaluated[0] if evaluated is not None else residual(q)
