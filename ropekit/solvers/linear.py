@@ -127,8 +127,13 @@ def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
         return None
     import qdldl  # the one place it is used
 
+    # the CSR arrays of A's lower triangle are the CSC arrays of its upper one, which qdldl reads
+    rows = np.repeat(np.arange(n), np.diff(csr.indptr))
+    lower = csr.indices <= rows
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[lower], minlength=n))])
+    upper = sp.csc_matrix((csr.data[lower], csr.indices[lower], indptr), shape=csr.shape)
     try:
-        factor = qdldl.Solver(csr.T)  # CSC storage of A^T, which is A: no conversion
+        factor = qdldl.Solver(upper, upper=True)
         b = np.asarray(rhs, dtype=float)
         x = factor.solve(b) if b.ndim == 1 else np.column_stack([factor.solve(c) for c in b.T])
     except (ValueError, RuntimeError):
