@@ -4,9 +4,10 @@ The unknowns of an open rod, numbered node after node, give a tangent of bandwid
 banded factorization costs O(n) and beats a general sparse LU. A symmetric positive definite
 tangent (most dynamic steps) is factored by a compiled banded Cholesky, each independent chain
 of unknowns (a groom's strands, a scene's separate ropes) on its own and the chains in
-parallel; any other by LAPACK's banded LU. Rings, joints and contact couple far-apart unknowns;
-a reverse Cuthill-McKee ordering usually restores a narrow band, and otherwise the general
-sparse LU takes over.
+parallel; any other by LAPACK's banded LU. Rings, joints and contact couple far-apart unknowns:
+a symmetric such tangent (contact between ropes) goes to a sparse LDL^T with a fill-reducing
+ordering (qdldl); for others a reverse Cuthill-McKee ordering usually restores a narrow band,
+and otherwise the general sparse LU takes over.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import scipy.sparse.linalg as spla
 from numba import njit, prange
 from scipy.linalg import lapack
 
-from ..fem.blocks import MAX_BANDWIDTH, BlockMatrix, ReducedOperator
+from ..fem.blocks import MAX_BANDWIDTH, PARALLEL_BLOCKS, BlockMatrix, ReducedOperator
 
 
 def _bandwidths(coo: sp.coo_matrix) -> tuple[int, int]:
@@ -86,8 +87,13 @@ def _cholesky_chains(abt, u, column_ptr, b, x, ok):
 
 
 @njit(cache=True)
-def _cholesky_chain(abt, u, column_ptr, b, x, ok):
-    ok[0] = _cholesky_solve(abt, u, column_ptr[0], column_ptr[1], b, x)
+def _cholesky_chains_serial(abt, u, column_ptr, b, x, ok):
+    for c in range(column_ptr.size - 1):
+        ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
+
+
+PARALLEL_UNKNOWNS = 7 * PARALLEL_BLOCKS
+"""From this many unknowns in several chains on, the chains are factored on every core."""
 
 
 def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
@@ -103,7 +109,7 @@ def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
     b = np.ascontiguousarray(rhs, dtype=float).reshape(n, -1)
     x = np.empty_like(b)
     ok = np.empty(column_ptr.size - 1, dtype=np.bool_)
-    kernel = _cholesky_chain if column_ptr.size == 2 else _cholesky_chains
+    kernel = _cholesky_chains if column_ptr.size > 2 and n >= PARALLEL_UNKNOWNS else _cholesky_chains_serial
     kernel(abt, upper, column_ptr, b, x, ok)
     return x.reshape(np.shape(rhs)) if ok.all() else None
 
@@ -122,8 +128,8 @@ def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
     # non-symmetric one (the residual test below is the safeguard) for a third of the cost of
     # forming A - A^T
     n = csr.shape[0]
-    x, y = 1.0 + 0.5 * np.sin(np.arange(n)), 1.0 + 0.5 * np.cos(1.7 * np.arange(n))
-    if abs(y @ (csr @ x) - x @ (csr @ y)) > 1e-12 * scale * np.linalg.norm(x) * np.linalg.norm(y):
+    u, w = 1.0 + 0.5 * np.sin(np.arange(n)), 1.0 + 0.5 * np.cos(1.7 * np.arange(n))
+    if abs(w @ (csr @ u) - u @ (csr @ w)) > 1e-12 * scale * np.linalg.norm(u) * np.linalg.norm(w):
         return None
     import qdldl  # the one place it is used
 
