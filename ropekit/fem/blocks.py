@@ -174,8 +174,9 @@ def _scatter(target_index, values, out):
 
 
 _PATTERNS: dict[int, tuple] = {}
-"""csr_pattern's results for the last few element DOF arrays, by id, each with its array (which
-keeps that id from being reused)."""
+"""csr_pattern's results for the last two element DOF arrays (a run has one: its mesh's), by id,
+each with its array (which keeps that id from being reused). Two only: a groom's pattern is
+tens of MB, and a batch worker runs one scene after another."""
 
 
 def csr_pattern(dofs: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -190,7 +191,7 @@ def csr_pattern(dofs: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     unique, target = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
     indptr = np.concatenate([[0], np.cumsum(np.bincount(unique // n, minlength=n))])
     pattern = (target, unique % n, indptr)
-    if len(_PATTERNS) >= 8:
+    if len(_PATTERNS) >= 2:
         _PATTERNS.pop(next(iter(_PATTERNS)))
     _PATTERNS[id(dofs)] = (dofs, n, pattern)
     return pattern
