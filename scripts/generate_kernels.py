@@ -112,6 +112,15 @@ def main() -> None:
         "of their Hessians (4, 8, 8) with respect to z = (a, a', phi, phi'). Eq. 3, 5-6.",
     )
     strain_src = strain_src.replace('"""\n', '"""\n' + "\n".join(unpack) + "\n", 1)
+    # without the Hessians: a force-only evaluation (Newton's converged iterate, energy checks)
+    grad_src = emit(
+        "strain_grad",
+        ["z", "k", "p", "eps", "jac"],
+        [("eps", eps_out), ("jac", jac_out)],
+        "Strains (e, rho1, rho2, rho3) at a point and their gradient (4, 8) with respect to "
+        "z = (a, a', phi, phi'). Eq. 3, 5-6.",
+    )
+    grad_src = grad_src.replace('"""\n', '"""\n' + "\n".join(unpack) + "\n", 1)
 
     # Generalized nodal forces of a point moment (dead: fixed global axis; follower: fixed
     # section components) conjugate to the node's (a1, a2, a3, phi), and their derivatives.
@@ -165,7 +174,7 @@ def main() -> None:
         "from math import cos, sin, sqrt\n\n"
         "from numba import njit\n\n\n"
     )
-    OUT.write_text(header + strain_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
+    OUT.write_text(header + strain_src + "\n\n\n" + grad_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
                    + roll_src + "\n")
     print(f"wrote {OUT} ({len(OUT.read_text().splitlines())} lines)")
 

@@ -20,15 +20,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import roll_rate_jet, strain_jet
+from ._kernels import roll_rate_jet, strain_grad, strain_jet
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _point_energy_jet(z, k, kn, p, stiff, grad, hess, eps, jac, h4):
-    """psi, dpsi/dz (8,) and d2psi/dz2 (8, 8) at one point of reference curvatures k and
-    natural curvatures kn; eps (4,), jac (4, 8) and h4 (4, 8, 8) are scratch for the strain
-    jet (only its upper triangles are read)."""
-    strain_jet(z, k, p, eps, jac, h4)
+def _point_energy_jet(z, k, kn, p, stiff, grad, hess, eps, jac, h4, with_tangent):
+    """psi, dpsi/dz (8,) and, with_tangent, d2psi/dz2 (8, 8) at one point of reference
+    curvatures k and natural curvatures kn; eps (4,), jac (4, 8) and h4 (4, 8, 8) are scratch
+    for the strain jet (only its upper triangles are read). Without the tangent the strains'
+    Hessians are not computed at all (strain_grad: a quarter of strain_jet's code)."""
+    if with_tangent:
+        strain_jet(z, k, p, eps, jac, h4)
+    else:
+        strain_grad(z, k, p, eps, jac)
     r0 = eps[0]
     r1, r2, r3 = eps[1] - kn[0], eps[2] - kn[1], eps[3] - kn[2]
     res = (r0, r1, r2, r3)
@@ -38,6 +42,8 @@ def _point_energy_jet(z, k, kn, p, stiff, grad, hess, eps, jac, h4):
         for i in range(4):
             acc += stiff[i] * res[i] * jac[i, j]
         grad[j] = acc
+    if not with_tangent:
+        return psi
     for j in range(8):
         for m in range(j, 8):
             acc = 0.0
@@ -129,7 +135,8 @@ def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, w
             z[i] = acc
         z[0] += 1.0
         w = weights[e, iq]
-        en += w * _point_energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4)
+        en += w * _point_energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4,
+                                    with_tangent)
         for j in range(14):
             acc = 0.0
             for i in range(8):
@@ -225,9 +232,8 @@ def point_strains(z, k, p):
     n = z.shape[0]
     eps = np.empty((n, 4))
     jac = np.empty((n, 4, 8))
-    h4 = np.zeros((4, 8, 8))
     for i in range(n):
-        strain_jet(z[i], k[i], p[i], eps[i], jac[i], h4)
+        strain_grad(z[i], k[i], p[i], eps[i], jac[i])
     return eps, jac
 
 
