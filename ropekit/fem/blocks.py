@@ -37,26 +37,6 @@ def _scaled_sum(a, x, b, y, out):
                 out[e, i, j] = a * x[e, i, j] + b * y[e, i, j]
 
 
-@njit(cache=True)
-def _band_of(dofs, indptr, indices):
-    """(lower, upper) bandwidth of Z^T (sum of blocks) Z from the structure alone."""
-    lower = 0
-    upper = 0
-    for e in range(dofs.shape[0]):
-        lo = 1 << 62
-        hi = -1
-        for a in range(14):
-            d = dofs[e, a]
-            for k in range(indptr[d], indptr[d + 1]):
-                c = indices[k]
-                lo = min(lo, c)
-                hi = max(hi, c)
-        if hi >= 0:
-            lower = max(lower, hi - lo)
-            upper = max(upper, hi - lo)
-    return lower, upper
-
-
 @njit(cache=True, nogil=True)
 def _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, upper_columns):
     """ab += Z^T B_e Z: all of it in LAPACK's band layout (lower + upper + 1, m), or with
@@ -115,14 +95,21 @@ def _element_columns(dofs, indptr, indices, lo, hi):
                 hi[e] = max(hi[e], c)
 
 
-def chains(dofs: np.ndarray, indptr: np.ndarray, indices: np.ndarray, m: int):
-    """The independent diagonal blocks of Z^T (sum of blocks) Z: the strands of a groom, the
-    separate ropes of a scene. Returns (column_ptr (C + 1,): chain c owns the reduced columns
+def element_columns(dofs: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The lowest and highest column of Z (CSR: indptr, indices) that each element's DOFs
+    `dofs` (E, 14) reach, (E,) each; -1 for an element with no free unknown."""
+    lo, hi = np.empty(len(dofs), np.int64), np.empty(len(dofs), np.int64)
+    _element_columns(dofs, indptr, indices, lo, hi)
+    return lo, hi
+
+
+def chains(lo: np.ndarray, hi: np.ndarray, m: int):
+    """The independent diagonal blocks of Z^T (sum of blocks) Z, from each element's reduced
+    column range (element_columns; m reduced columns): the strands of a groom, the separate
+    ropes of a scene. Returns (column_ptr (C + 1,): chain c owns the reduced columns
     column_ptr[c] to column_ptr[c + 1]; element_ptr (C + 1,) and element_order (E',): chain c's
     elements are element_order[element_ptr[c]:element_ptr[c + 1]]; elements with no free
     unknown are in none)."""
-    lo, hi = np.empty(len(dofs), np.int64), np.empty(len(dofs), np.int64)
-    _element_columns(dofs, indptr, indices, lo, hi)
     used = np.flatnonzero(hi >= 0)
     # column c is tied to c - 1 when some element spans both
     ties = np.zeros(m + 1, np.int64)
@@ -258,11 +245,14 @@ class ReducedOperator:
         z.sort_indices()
         self.indptr, self.indices, self.data = z.indptr, z.indices, z.data
         self.n, self.m = z.shape
-        self.element_dofs = element_dofs
+        self._columns = element_columns(element_dofs, self.indptr, self.indices)
         self.identity = bool(self.n == self.m and np.array_equal(self.indptr, np.arange(self.n + 1))
                              and np.array_equal(self.indices, np.arange(self.n)) and np.all(self.data == 1.0))
         """Whether Z is the identity: nothing is held."""
-        self.lower, self.upper = _band_of(element_dofs, self.indptr, self.indices)
+        lo, hi = self._columns
+        used = hi >= 0
+        # (lower, upper) bandwidth of Z^T (sum of blocks) Z from the structure alone
+        self.lower = self.upper = int(np.max(hi[used] - lo[used], initial=0))
         self.banded = max(self.lower, self.upper) <= MAX_BANDWIDTH
 
     def transpose_apply(self, r: np.ndarray) -> np.ndarray:
@@ -296,7 +286,7 @@ class ReducedOperator:
     @cached_property
     def chains(self):
         """(column_ptr, element_ptr, element_order) of `chains` for this basis and mesh."""
-        return chains(self.element_dofs, self.indptr, self.indices, self.m)
+        return chains(*self._columns, self.m)
 
     def reduce_upper(self, matrix: BlockMatrix) -> np.ndarray:
         """The upper band of a symmetric Z^T A Z of element blocks only (no extra entries),
