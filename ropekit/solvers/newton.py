@@ -96,7 +96,6 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     evaluated = None
     for it in range(settings.max_iterations + 1):
         r, k = evaluated if evaluated is not None else residual_and_tangent(q)
-        evaluated = None
         rr = system.project(r)
         norm = float(np.linalg.norm(rr))
         if not np.isfinite(norm):
@@ -132,10 +131,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         if settings.line_search:
             alpha, evaluated = line_search(evaluate, residual, system, q, dq, norm)
         else:
-            alpha = 1.0
+            alpha, evaluated = 1.0, evaluate(q + dq)
         q = q + alpha * dq
-        if evaluated is None and not settings.line_search:
-            evaluated = evaluate(q)
         if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
                 norm <= 1e3 * settings.residual_tolerance * scale and (arrived is None or arrived()):
             r_final = evaluated[0] if evaluated is not None else residual(q)
