@@ -17,8 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RopekitError
-from ..run import SUMMARY_FILE, run_scene
-from ..scene.load import scene_from_dict
 
 COMPLETED, FAILED, PENDING = "completed", "failed", "pending"
 
@@ -43,6 +41,11 @@ def run_job(job_id: str, document: dict, source: str, threads: int | None = 1) -
     compiled kernels' threads for this job (None: numba's default, all cores): a Dask worker runs
     each job on one thread of its own, and kernels that also took every core would oversubscribe
     a machine that runs one worker per core."""
+    # the solvers are imported here, not with this module, so that the executors (which import
+    # this module) load in a moment and `ropekit batch` can start its pool's fork server first
+    from ..run import SUMMARY_FILE, run_scene
+    from ..scene.load import scene_from_dict
+
     start = time.perf_counter()
     if threads is not None:
         import numba
