@@ -314,21 +314,21 @@ def _batch(args: argparse.Namespace) -> int:
     from .batch import DaskCluster, LocalPool, load_batch, run_batch
     from .progress import BatchMeter, JsonLines, duration_text
 
+    for flag, value in (("--workers", args.workers), ("--dask-local", args.dask_local)):
+        if value is not None and value < 1:
+            raise ModelError(f"{flag} must be at least 1, got {value}")
+    if args.workers is not None and (args.scheduler or args.dask_local):
+        raise ModelError("--workers is for the local pool; a Dask cluster has its own workers")
+    executor = DaskCluster(args.scheduler, args.dask_local) if args.scheduler or args.dask_local \
+        else LocalPool(args.workers)
+    if not args.list:
+        executor.start()  # the workers' fork server loads ropekit while this process loads the batch
     batch = load_batch(args.batch)
     if args.list:
         for job in batch.jobs:
             params = ", ".join(f"{key} = {value!r}" for key, value in job.params.items())
             print(f"{job.id}  {params}" if params else job.id)
         return EXIT_OK
-    for flag, value in (("--workers", args.workers), ("--dask-local", args.dask_local)):
-        if value is not None and value < 1:
-            raise ModelError(f"{flag} must be at least 1, got {value}")
-    if args.workers is not None and (args.scheduler or args.dask_local):
-        raise ModelError("--workers is for the local pool; a Dask cluster has its own workers")
-    if args.scheduler or args.dask_local:
-        executor = DaskCluster(args.scheduler, args.dask_local)
-    else:
-        executor = LocalPool(args.workers)
     say = (lambda text: None) if args.quiet or args.json else (lambda text: print(text, flush=True))
     meter = None if args.quiet or args.json else BatchMeter(sys.stderr)
     emit = JsonLines(sys.stdout) if args.json else meter

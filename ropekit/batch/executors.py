@@ -7,6 +7,11 @@ start with numba, BLAS and OpenMP limited to one thread, and run_job caps numba'
 on a cluster's workers, which were started by someone else; so N single-threaded workers use N
 cores.
 
+The local pool's workers are forked from a fork server that has imported ropekit and loaded the
+compiled kernels once (ropekit.batch.warm), so a worker starts in milliseconds, where a spawned
+one spends most of a second on imports and its first job a quarter of a second more on loading
+kernels. Where there is no fork server (Windows), workers are spawned.
+
 dask.distributed is imported here only, and only when a Dask executor is asked for.
 """
 
@@ -14,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import multiprocessing.forkserver
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -29,6 +35,11 @@ Call = tuple[str, dict, str]
 SINGLE_THREAD = {name: "1" for name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                                         "MKL_NUM_THREADS")}
 """The environment of every worker process: one job per core, no oversubscription."""
+
+WARM_MODULE = "ropekit.batch.warm"
+"""What the fork server imports before it forks a worker of the local pool."""
+DASK_PRELOAD = ("distributed", WARM_MODULE)
+"""What it imports when it serves a Dask LocalCluster's workers (whichever starts it first)."""
 
 
 class ExecutorError(RopekitError, RuntimeError):
@@ -51,9 +62,23 @@ def _environment(values: dict[str, str]) -> Iterator[None]:
             os.environ.pop(key, None)
 
 
+def _fork_server(preload: Sequence[str]) -> bool:
+    """Start this process's fork server if it is not running, importing the modules `preload`
+    (only the first start's list counts), in the workers' environment; whether the platform has
+    one. Workers are forked from it, never from the caller: a child forked from the caller would
+    inherit the caller's numba and BLAS threads in whatever state they are, where the server is a
+    fresh single-threaded process."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    multiprocessing.forkserver.set_forkserver_preload(list(preload))
+    with _environment(SINGLE_THREAD):  # the server's children inherit its environment
+        multiprocessing.forkserver.ensure_running()
+    return True
+
+
 class LocalPool:
-    """`workers` processes on this machine (default: all cores), started fresh ("spawn"): a
-    forked child would inherit the parent's numba and BLAS threads in whatever state they are."""
+    """`workers` processes on this machine (default: all cores), forked from a fork server that
+    has loaded ropekit (see the module's docstring)."""
 
     def __init__(self, workers: int | None = None) -> None:
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -63,13 +88,19 @@ class LocalPool:
     def describe(self) -> str:
         return f"a local pool of {self.workers} worker{'s' if self.workers != 1 else ''}"
 
+    def start(self) -> bool:
+        """Start the fork server now, so that it loads ropekit while the caller does other work
+        (loading the batch); otherwise the first job starts it. Once started, it serves every
+        later pool of this process. Whether there is one (else workers are spawned)."""
+        return _fork_server([WARM_MODULE])
+
     def run(self, calls: Sequence[Call]) -> Iterator[tuple[str, Outcome]]:
         if not calls:
             return
-        context = multiprocessing.get_context("spawn")
+        context = multiprocessing.get_context("forkserver" if self.start() else "spawn")
         pool = ProcessPoolExecutor(min(self.workers, len(calls)), mp_context=context)
         try:
-            with _environment(SINGLE_THREAD):  # workers are spawned as jobs are submitted
+            with _environment(SINGLE_THREAD):  # spawned workers start as jobs are submitted
                 futures = {pool.submit(run_job, *call): call[0] for call in calls}
             todo = set(futures)
             while todo:
@@ -99,6 +130,11 @@ class DaskCluster:
         self.scheduler = scheduler
         self.local_workers = local_workers
         self.connect_timeout = connect_timeout  # [s] to reach a running cluster's scheduler
+
+    def start(self) -> bool:
+        """For a LocalCluster, start the fork server its workers will be forked from now, so that
+        it loads distributed and ropekit while the caller does other work; whether it did."""
+        return self.local_workers is not None and _fork_server(DASK_PRELOAD)
 
     def describe(self) -> str:
         if self.scheduler is not None:
@@ -132,8 +168,15 @@ class DaskCluster:
             with client:
                 yield client
             return
+        import dask  # imported with dask.distributed
+
         # the workers' statistical profiler samples every 10 ms: a quarter more time per job here
-        with _environment({**SINGLE_THREAD, "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}):
+        settings = {"distributed.worker.profile.enabled": False}
+        if self.start():
+            # forked from the warm server, a worker starts at once; spawned, it spends a second on
+            # importing distributed and ropekit and a quarter more on loading kernels
+            settings["distributed.worker.multiprocessing-method"] = "forkserver"
+        with dask.config.set(settings), _environment(SINGLE_THREAD):
             cluster = distributed.LocalCluster(n_workers=self.local_workers, threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=logging.ERROR)
         with cluster, distributed.Client(cluster) as client:

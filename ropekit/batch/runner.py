@@ -77,10 +77,11 @@ def run_batch(batch: Batch | str | os.PathLike, out_dir: str | os.PathLike | Non
     not completed with the same scene) or `overwrite` (run every job again). A failing job is
     recorded in the index with its error and does not stop the others.
     """
-    if not isinstance(batch, Batch):
-        batch = load_batch(batch)
     if executor is None:
         executor = LocalPool(workers)
+    executor.start()  # the workers' fork server loads ropekit while this process loads the batch
+    if not isinstance(batch, Batch):
+        batch = load_batch(batch)
     root = Path(out_dir if out_dir is not None else batch.output)
     if root.exists() and not root.is_dir():
         raise BatchError(f"{root}: exists and is not a folder; give an output folder")

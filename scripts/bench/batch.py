@@ -4,24 +4,30 @@ user runs them, `ropekit batch BATCH.toml` in a fresh process each time: through
 pool with 1 and with 2 workers, through a Dask LocalCluster of 2 workers that the command starts
 (`--dask-local 2`), and twice through a running LocalCluster of 2 workers that the benchmark
 starts beforehand (`--scheduler ADDRESS`: the first batch pays its workers' imports, the second
-is a batch on a warm cluster).
+is a batch on a warm cluster). Each of the five runs is repeated over `--rounds` rounds (this
+machine's speed drifts by a fifth between runs) and reported by its median.
 
 Prints one JSON object per executor (wall time of the whole command, including starting Python,
-the workers and the cluster; jobs per second; speed-up over the 1-worker pool in the same run;
-the sum of the jobs' own wall times from index.json) and a summary with the issue's goals: at
-least 1.8x on 2 workers, and a Dask overhead (Dask's wall time minus the 2-worker pool's) under
-1 s per batch, both for the cluster the command starts and for a batch on the running one. The three runs' result.npz files are compared byte for byte.
+the workers and the cluster; jobs per second; speed-up over the 1-worker pool of the same rounds;
+the sum of the jobs' own wall times from index.json, last round) and a summary with the issue's
+goals: at least 1.8x on 2 workers, and a Dask overhead (Dask's wall time minus the 2-worker
+pool's) under 1 s per batch, both for the cluster the command starts and for a batch on the
+running one, with each round's figures beside the medians. Every run's result.npz files are
+compared byte for byte with the 1-worker pool's.
 
-    python scripts/bench/batch.py [--jobs 32] [--duration 1.0]
+    python scripts/bench/batch.py [--jobs 32] [--duration 1.0] [--rounds 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import logging
 import os
 import platform
+import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -29,6 +35,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+import ropekit
 from ropekit.batch.index import INDEX_JSON, JOBS_DIR
 
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "pendulum_rope.toml"
@@ -79,13 +86,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--jobs", type=int, default=32)
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per job")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="rounds of all five runs; the figures are each run's median over the rounds")
     args = parser.parse_args()
+    # an installed package's modules are compiled at install; a source tree's may not be (with
+    # PYTHONDONTWRITEBYTECODE set, every process would compile ropekit again, 0.2 s each)
+    compileall.compile_dir(Path(ropekit.__file__).parent, quiet=1)
+    walls: dict[str, list[float]] = {}
     rows, outputs = {}, {}
     with tempfile.TemporaryDirectory(prefix="ropekit-bench-batch-") as tmp:
         path = batch_file(Path(tmp), args.jobs, args.duration)
 
         def run(name: str, options: list[str]) -> None:
             out = Path(tmp) / name
+            shutil.rmtree(out, ignore_errors=True)
             start = time.perf_counter()
             proc = subprocess.run([sys.executable, "-m", "ropekit", "batch", str(path), "-o", str(out), "-q", *options],
                                   capture_output=True, text=True)
@@ -94,30 +108,37 @@ def main() -> None:
                 raise SystemExit(f"{name}: ropekit batch failed: {proc.stderr.strip()}")
             index = json.loads((out / INDEX_JSON).read_text())
             outputs[name] = results(out)
+            walls.setdefault(name, []).append(round(wall, 3))
+            median = statistics.median(walls[name])
             rows[name] = {
                 "executor": name, "options": " ".join(options), "jobs": index["jobs"],
-                "wall_seconds": round(wall, 3), "jobs_per_second": round(index["jobs"] / wall, 3),
+                "wall_seconds": median, "wall_seconds_each_round": walls[name],
+                "jobs_per_second": round(index["jobs"] / median, 3),
                 "job_seconds_sum": round(sum(r["wall_seconds"] for r in index["rows"]), 3),
-                "speedup_vs_pool_1": round(rows["pool_1"]["wall_seconds"] / wall, 3) if rows else 1.0,
             }
-            print(json.dumps(rows[name]), flush=True)
 
-        for name, options in (("pool_1", ["-j", "1"]), ("pool_2", ["-j", "2"]), ("dask_2", ["--dask-local", "2"])):
-            run(name, options)
-        # a running cluster, as a user's would be (started after the others, so that its idle
-        # workers take nothing from them); its first batch pays the workers' imports of ropekit
-        with running_cluster() as address:
-            run("dask_running_first", ["--scheduler", address])
-            run("dask_running_again", ["--scheduler", address])
+        for _ in range(args.rounds):
+            for name, options in (("pool_1", ["-j", "1"]), ("pool_2", ["-j", "2"]), ("dask_2", ["--dask-local", "2"])):
+                run(name, options)
+            # a running cluster, as a user's would be (started after the others, so that its idle
+            # workers take nothing from them); its first batch pays the workers' imports of ropekit
+            with running_cluster() as address:
+                run("dask_running_first", ["--scheduler", address])
+                run("dask_running_again", ["--scheduler", address])
+    for row in rows.values():
+        row["speedup_vs_pool_1"] = round(rows["pool_1"]["wall_seconds"] / row["wall_seconds"], 3)
+        print(json.dumps(row), flush=True)
     speedup = rows["pool_2"]["speedup_vs_pool_1"]
     overhead = rows["dask_2"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     running = rows["dask_running_again"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     print(json.dumps({
         "summary": True, "machine": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-        "jobs": args.jobs, "simulated_seconds_per_job": args.duration,
+        "jobs": args.jobs, "simulated_seconds_per_job": args.duration, "rounds": args.rounds,
         "speedup_pool_2": speedup, "goal_speedup": GOAL_SPEEDUP, "speedup_met": speedup >= GOAL_SPEEDUP,
+        "speedup_pool_2_each_round": [round(a / b, 3) for a, b in zip(walls["pool_1"], walls["pool_2"])],
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
+        "dask_overhead_each_round": [round(a - b, 3) for a, b in zip(walls["dask_2"], walls["pool_2"])],
         "dask_running_cluster_overhead_seconds": round(running, 3),
         "dask_running_cluster_overhead_met": running < GOAL_DASK_OVERHEAD,
         "identical_results": all(outputs[name] == outputs["pool_1"] for name in outputs),

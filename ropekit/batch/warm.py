@@ -1,0 +1,56 @@
+"""Imported by the local pool's fork server before it forks any worker: ropekit's modules, and
+numba's code generator with the compiled kernels from numba's cache, loaded once by running a
+tiny dynamic scene, so that every forked worker starts with them.
+
+The fork server must stay single-threaded, or its children would inherit a thread pool whose
+threads did not survive the fork. So the scene runs only where numba's parallel kernels start no
+thread: one thread on the OpenMP layer (the work-queue layer starts one even for a single thread).
+Elsewhere the server only imports.
+"""
+
+from __future__ import annotations
+
+import numba
+
+from .. import run  # noqa: F401  (the solvers, when the scene does not run)
+from .job import COMPLETED, run_job
+
+SCENE = {
+    "scene": {"name": "warm_up", "gravity": [0, 0, -9.81]},
+    "materials": {"rubber": {"youngs_modulus": 20e6, "poisson_ratio": 0.45, "density": 1200}},
+    "rods": {"rope": {"material": "rubber", "elements": 2, "section": {"shape": "circle", "diameter": 0.01},
+                      "centerline": {"kind": "line", "start": [0, 0, 0], "end": [0.1, 0, 0], "up": [0, 1, 0]}}},
+    "constraints": [{"kind": "pin", "rod": "rope", "at": "start"}],
+    "analysis": {"kind": "dynamic", "duration": 0.01, "dt": 0.005, "fps": 100, "start": "rest"},
+    "output": {"usd": False, "mcap": False},
+}
+"""A 2-element rope swinging for two steps: every kernel a dynamic run of a rope calls."""
+
+
+def _threadless_layer() -> bool:
+    """Select numba's OpenMP layer if parallel kernels can run on it without starting a thread:
+    numba limited to one thread, no other layer asked for, OpenMP present (importing the layer
+    starts no thread)."""
+    if numba.config.NUMBA_NUM_THREADS != 1 or numba.config.THREADING_LAYER not in ("default", "omp"):
+        return False
+    try:
+        from numba.np.ufunc import omppool  # noqa: F401
+    except ImportError:
+        return False
+    numba.config.THREADING_LAYER = "omp"
+    return True
+
+
+def warm_up() -> bool:
+    """Run the scene if it can run without a thread; whether it ran and completed."""
+    layer = numba.config.THREADING_LAYER
+    if not _threadless_layer():
+        return False
+    if run_job("warm_up", SCENE, "<warm-up>").status != COMPLETED:
+        numba.config.THREADING_LAYER = layer  # OpenMP would not load: the workers choose their own
+        return False
+    return True
+
+
+WARMED = warm_up()
+"""Whether the scene ran (else the server has only imported)."""

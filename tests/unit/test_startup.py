@@ -1,0 +1,57 @@
+"""Start-up: the package and the command line load without the solvers (ropekit/lazy.py), and
+the local pool's fork server loads them once and stays single-threaded (ropekit/batch/warm.py),
+so that forking workers from it is safe."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+import ropekit
+from ropekit.batch.executors import SINGLE_THREAD
+
+
+def _python(code: str, **env: str) -> str:
+    environment = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**environment, **env}, check=True)
+    return proc.stdout
+
+
+def test_the_package_and_the_command_line_load_without_the_solvers():
+    loaded = _python("import sys, ropekit, ropekit.cli, ropekit.batch, ropekit.bake, ropekit.batch.executors; "
+                     "print([m for m in ('numba', 'scipy', 'pxr', 'distributed') if m in sys.modules])")
+    assert loaded.strip() == "[]"
+
+
+def test_every_public_name_is_importable_from_the_package():
+    for name in ropekit.__all__:
+        assert getattr(ropekit, name).__name__ == name
+        assert name in dir(ropekit)
+    with pytest.raises(AttributeError, match="no attribute 'Rope'"):
+        ropekit.Rope  # noqa: B018
+
+
+WARM = ("import json, os, numba, ropekit.batch.warm as warm; "
+        "print(json.dumps([warm.WARMED, len(os.listdir('/proc/self/task')), numba.config.THREADING_LAYER]))")
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads through /proc")
+@pytest.mark.parametrize("env, warmed", [
+    ({}, True),                                       # the pool's environment: the scene runs
+    ({"NUMBA_NUM_THREADS": "2"}, False),              # a user's thread count: it would start threads
+    ({"NUMBA_THREADING_LAYER": "workqueue"}, False),  # a user's layer: it starts a thread for one
+])
+def test_the_fork_server_warms_up_only_where_it_stays_single_threaded(env, warmed):
+    try:
+        from numba.np.ufunc import omppool  # noqa: F401
+    except ImportError:
+        warmed = False  # no OpenMP layer: the server only imports
+    ran, threads, layer = json.loads(_python(WARM, **{**SINGLE_THREAD, **env}))
+    assert threads == 1
+    assert ran is warmed
+    assert layer == ("omp" if warmed else env.get("NUMBA_THREADING_LAYER", "default"))
