@@ -44,6 +44,10 @@ bent to a radius of one radius, the tightest a tube folds, span a chord of two r
 contact distance; any less and a straight rope would touch itself."""
 
 
+CCD_RESCALING = 0.9
+"""The collision check returns this share of the time of impact."""
+
+
 class ContactState(NamedTuple):
     """What contact looks like at a state: active pairs, smallest gap [m] (inf when none is
     near), total contact force [N] (the sum of the magnitudes on the sample points), its
@@ -68,6 +72,7 @@ class _Part:
         self.fixed = fixed  # positions of the non-rod vertices (n, 3)
         self.dmin, self.dhat = dmin, dhat
         self.collisions = ipctk.NormalCollisions()
+        self.built_at = None  # the vertex positions `collisions` was last built at
         self.mu = np.zeros(len(rest))  # Coulomb coefficient per vertex (a pair takes the larger)
 
     def vertices(self, rods: np.ndarray) -> np.ndarray:
@@ -122,7 +127,7 @@ class ContactSystem:
         # additive CCD (Li et al. 2021): conservative, returns 90% of the time of impact, and is
         # orders of magnitude faster here than the exact Tight-Inclusion test on the near-parallel
         # segment-triangle pairs of a rope lying on a surface (measured 0.3 ms against 3 s)
-        self._ccd = ipctk.AdditiveCCD(conservative_rescaling=0.9)
+        self._ccd = ipctk.AdditiveCCD(conservative_rescaling=CCD_RESCALING)
         self.parts = []
         size = float(np.ptp(self.rest, axis=0).max()) or 1.0
         if model.colliders:
@@ -248,6 +253,7 @@ class ContactSystem:
 
     def _active(self, part: _Part, x: np.ndarray) -> None:
         part.collisions.build(part.mesh, x, part.dhat, dmin=part.dmin)
+        part.built_at = x
 
     def energy(self, q: np.ndarray) -> float:
         """Barrier energy [J] at q (inf where a gap is closed)."""
@@ -346,6 +352,8 @@ class ContactSystem:
         for part in self.parts:
             x0 = part.vertices(v0)
             x1 = part.vertices(v1) if travel is None or not len(part.fixed) else np.asfortranarray(np.vstack([v1, travel]))
+            if self._clear(part, x0, x1):
+                continue
             a = self._ipctk.compute_collision_free_stepsize(part.mesh, x0, x1, min_distance=part.dmin,
                                                             narrow_phase_ccd=self._ccd)
             alpha = min(alpha, float(a))
@@ -354,6 +362,22 @@ class ContactSystem:
             self._along = 1.0 if alpha >= 1.0 else self._along + alpha * (1.0 - self._along)
             self.parts[0].fixed = end if self._along >= 1.0 else start + self._along * (end - start)
         return alpha
+
+    @staticmethod
+    def _clear(part: _Part, x0: np.ndarray, x1: np.ndarray) -> bool:
+        """Whether the straight path x0 -> x1 provably keeps every gap of `part` open, so that
+        the collision check would return the whole step: each point of a segment or triangle
+        moves by at most the largest vertex move delta, so no distance shrinks by more than
+        2 delta. The smallest distance D at x0 is that of the active pairs, and at least
+        dmin + dhat for the others (a pair is active below that). Newton's later, small
+        corrections pass; `2 delta <= s (D - dmin)` with s the check's own rescaling keeps a
+        tenth of the gap, which the check would not have stopped at either."""
+        if part.built_at is None or part.built_at.shape != x0.shape or not np.array_equal(part.built_at, x0):
+            return False  # the active pairs are not those of x0
+        delta = float(np.sqrt(np.max(np.einsum("ij,ij->i", x1 - x0, x1 - x0), initial=0.0)))
+        nearest = float(np.sqrt(part.collisions.compute_minimum_distance(part.mesh, x0))) if len(part.collisions) \
+            else part.dmin + part.dhat
+        return 2.0 * delta <= CCD_RESCALING * (nearest - part.dmin)
 
     def check(self, q: np.ndarray, where: str = "the start") -> None:
         """Raise ModelError if a gap is closed at q (e.g. a rod placed inside a collider)."""

@@ -73,6 +73,43 @@ def test_a_failing_contact_stiffness_cuts_the_step_instead_of_ending_the_run():
     assert np.all(np.isfinite(force)) and stiffness.shape == (model.mesh.dof_count,) * 2
 
 
+def test_the_collision_check_is_skipped_only_where_it_returns_the_whole_step():
+    """Two crossed ropes, one resting on a floor and one just above it, moved by random steps
+    from a tenth of a micrometre to a centimetre: where the contact code skips the collision
+    check (ContactSystem._clear), the toolkit's check itself allows the whole step.
+
+    SOURCE: geometry (a distance shrinks by at most twice the largest vertex move), checked
+    against the toolkit's own collision check.
+    TOLERANCE: exact (the check returns 1.0 wherever it is skipped); the smallest steps must be
+    skipped and the largest checked, so the test cannot pass vacuously, and a skip needs the
+    active pairs of the very positions the step starts from.
+    """
+    low = rk.Rod("low", rk.Line([-0.2, 0, RADIUS * 1.005], [0.2, 0, RADIUS * 1.005]), SECTION, RUBBER, 4)
+    high = rk.Rod("high", rk.Line([0, -0.2, 3.01 * RADIUS], [0, 0.2, 3.01 * RADIUS]), SECTION, RUBBER, 4)
+    model = rk.Model([low, high], colliders=[Plane(point=[0, 0, 0])], contact=ContactSettings())
+    contact = model.contact_system
+    ipctk = contact._ipctk
+    q = model.mesh.rest_state
+    rng = np.random.default_rng(3)
+    skipped = checked = 0
+    for size in np.logspace(-7, -2, 26):
+        dq = size * rng.standard_normal(q.shape) / np.sqrt(q.size)
+        contact.force_and_stiffness(q)  # builds the active pairs at q, as Newton's evaluation does
+        v0, v1 = contact.vertices(q), contact.vertices(q + dq)
+        for part in contact.parts:
+            x0, x1 = part.vertices(v0), part.vertices(v1)
+            whole = ipctk.compute_collision_free_stepsize(part.mesh, x0, x1, min_distance=part.dmin,
+                                                          narrow_phase_ccd=contact._ccd)
+            if contact._clear(part, x0, x1):
+                skipped += 1
+                assert whole == 1.0
+                assert not contact._clear(part, x0 + 1e-9, x1)  # pairs built elsewhere: never skipped
+            else:
+                checked += 1
+    assert len(contact.parts) == 2 and contact.state(q).pairs > 0
+    assert skipped >= 10 and checked >= 10
+
+
 def test_rope_dropped_flat_rests_at_its_radius():
     """A rope (1 m, 10 mm, 10 elements) released flat 15 mm above a floor, with mass damping,
     comes to rest lying on it.
