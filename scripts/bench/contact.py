@@ -3,7 +3,9 @@
 For each rope count: wall time of the run, steps, contact pairs and Newton iterations per step,
 and the time spent in contact (barrier assembly and collision-free step sizes) per step and per
 segment, so its growth with the number of segments shows. The baseline in the same run is the
-same pile with contact off (the ropes fall through each other and the floor).
+same pile with contact off (the ropes fall through each other and the floor). Each pile runs
+twice with contact: with the default adaptive steps, which resolve every impact, and with fixed
+steps (`--dt`, default 1/300 s, five per frame) and Newton allowed 25 iterations.
 
     python scripts/bench/contact.py                       # 5, 10, 20 ropes x 40 elements, 2 s
     python scripts/bench/contact.py --ropes 2 4 --elements 20 --duration 0.25
@@ -60,9 +62,15 @@ def timed_contact() -> dict:
     return spent
 
 
-def run(ropes: int, elements: int, duration: float, contact: bool, spent: dict) -> dict:
+FIXED_ITERATIONS = 25
+"""Newton's iteration limit with fixed steps: an impact within one long step takes up to 25."""
+
+
+def run(ropes: int, elements: int, duration: float, contact: bool, spent: dict, dt: float | None = None) -> dict:
+    """One pile: adaptive steps (the default), or fixed steps of `dt` seconds."""
     model = pile(ropes, elements, contact)
-    settings = rk.DynamicSettings(duration=duration, fps=60, integrator="generalized_alpha", rho_inf=0.0)
+    steps = {} if dt is None else {"adaptive": False, "dt": dt, "max_iterations": FIXED_ITERATIONS}
+    settings = rk.DynamicSettings(duration=duration, fps=60, integrator="generalized_alpha", rho_inf=0.0, **steps)
     spent["seconds"], spent["calls"] = 0.0, 0
     start = time.perf_counter()
     status = "completed"
@@ -71,10 +79,11 @@ def run(ropes: int, elements: int, duration: float, contact: bool, spent: dict) 
     except rk.ConvergenceError as exc:
         traj, status = exc.result, "failed"
     wall = time.perf_counter() - start
-    steps = max(len(traj.steps), 1)
+    count = max(len(traj.steps), 1)
     out = {
         "bench": "contact_pile", "contact": contact, "ropes": ropes, "elements_per_rope": elements,
-        "duration_s": duration, "status": status, "wall_seconds": wall, "steps": len(traj.steps),
+        "duration_s": duration, "time_steps": "adaptive" if dt is None else f"fixed, {dt:.6g} s",
+        "status": status, "wall_seconds": wall, "steps": len(traj.steps),
         "failed_steps": traj.failed_steps,
         "newton_iterations_per_step": float(np.mean([s["iterations"] for s in traj.steps])) if traj.steps else 0.0,
     }
@@ -84,8 +93,8 @@ def run(ropes: int, elements: int, duration: float, contact: bool, spent: dict) 
             "segments": segments,
             "contact_pairs_per_frame_mean": float(np.mean(traj.series["contact/pairs"])),
             "contact_seconds": spent["seconds"],
-            "contact_seconds_per_step": spent["seconds"] / steps,
-            "contact_seconds_per_step_per_segment": spent["seconds"] / steps / segments,
+            "contact_seconds_per_step": spent["seconds"] / count,
+            "contact_seconds_per_step_per_segment": spent["seconds"] / count / segments,
         })
     return out
 
@@ -95,6 +104,8 @@ def main() -> None:
     parser.add_argument("--ropes", type=int, nargs="+", default=[5, 10, 20])
     parser.add_argument("--elements", type=int, default=40)
     parser.add_argument("--duration", type=float, default=2.0)
+    parser.add_argument("--dt", type=float, default=1 / 300,
+                        help="fixed time step [s] of the runs beside the adaptive ones (0: adaptive only)")
     args = parser.parse_args()
     print(json.dumps({"bench": "machine", "python": platform.python_version(), "processor": platform.machine()}))
     spent = timed_contact()
@@ -102,6 +113,8 @@ def main() -> None:
     for n in args.ropes:
         print(json.dumps(run(n, args.elements, args.duration, False, spent)), flush=True)
         print(json.dumps(run(n, args.elements, args.duration, True, spent)), flush=True)
+        if args.dt > 0:
+            print(json.dumps(run(n, args.elements, args.duration, True, spent, args.dt)), flush=True)
 
 
 if __name__ == "__main__":
