@@ -148,3 +148,23 @@ def test_far_coupled_symmetric_systems_are_solved_by_sparse_ldl():
         assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
         if shift > 0:
             assert (_ldl_solve(a, rhs) is not None) == symmetric
+
+
+def test_a_sparse_ldl_of_the_same_pattern_reuses_the_analysis_and_solves_right():
+    """Consecutive far-coupled matrices of one pattern (Newton's tangents while the contact
+    pairs stay) refactor the last LDL^T's analysis; another pattern makes a new one. Each
+    solve matches the dense one."""
+    from ropekit.solvers.linear import _LAST_LDL
+
+    rhs = np.random.default_rng(12).normal(size=_coupled_chains(1.0, seed=13).shape[0])
+    solvers = []
+    for seed, extra in ((13, False), (14, False), (15, True)):
+        a = _coupled_chains(1.0, seed=seed).tolil()
+        if extra:  # a new far coupling: a new pattern
+            a[10, a.shape[0] - 20] = a[a.shape[0] - 20, 10] = 0.05
+        a = a.tocsr()
+        x = _ldl_solve(a, rhs)
+        expected = np.linalg.solve(a.toarray(), rhs)
+        assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+        solvers.append(_LAST_LDL.solver)
+    assert solvers[0] is solvers[1] and solvers[2] is not solvers[1]
