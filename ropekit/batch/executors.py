@@ -7,10 +7,11 @@ start with numba, BLAS and OpenMP limited to one thread, and run_job caps numba'
 on a cluster's workers, which were started by someone else; so N single-threaded workers use N
 cores.
 
-The local pool's workers are forked from a fork server that has imported ropekit and loaded the
-compiled kernels once (ropekit.batch.warm), so a worker starts in milliseconds, where a spawned
-one spends most of a second on imports and its first job a quarter of a second more on loading
-kernels. Where there is no fork server (Windows), workers are spawned.
+The local pool's workers, and those of a Dask LocalCluster, are forked from a fork server that
+has imported ropekit and loaded the compiled kernels once (ropekit.batch.warm), so a worker
+starts in milliseconds, where a spawned one spends most of a second on imports and its first job
+a quarter of a second more on loading kernels. Where there is no fork server (Windows), workers
+are spawned.
 
 dask.distributed is imported here only, and only when a Dask executor is asked for.
 """

@@ -1,4 +1,4 @@
-"""Imported by the local pool's fork server before it forks any worker: ropekit's modules, and
+"""Imported by the workers' fork server before it forks any worker: ropekit's modules, and
 numba's code generator with the compiled kernels from numba's cache, loaded once by running a
 tiny dynamic scene, so that every forked worker starts with them.
 
