@@ -10,8 +10,7 @@ cores.
 The local pool's workers, and those of a Dask LocalCluster, are forked from a fork server that
 has imported ropekit and loaded the compiled kernels once (ropekit.batch.warm), so a worker
 starts in milliseconds, where a spawned one spends most of a second on imports and its first job
-a quarter of a second more on loading kernels. Where there is no fork server (Windows), workers
-are spawned.
+a quarter of a second more on loading kernels. On macOS and Windows, workers are spawned.
 
 dask.distributed is imported here only, and only when a Dask executor is asked for.
 """
@@ -22,6 +21,7 @@ import logging
 import multiprocessing
 import multiprocessing.forkserver
 import os
+import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
@@ -63,13 +63,20 @@ def _environment(values: dict[str, str]) -> Iterator[None]:
             os.environ.pop(key, None)
 
 
+def _has_fork_server() -> bool:
+    """Whether workers are forked from a fork server here: where the platform has one, except
+    on macOS, whose system libraries may start threads of their own (Python 3.14 chooses the
+    same)."""
+    return sys.platform != "darwin" and "forkserver" in multiprocessing.get_all_start_methods()
+
+
 def _fork_server(preload: Sequence[str]) -> bool:
     """Start this process's fork server if it is not running, importing the modules `preload`
     (only the first start's list counts), in the workers' environment; whether the platform has
     one. Workers are forked from it, never from the caller: a child forked from the caller would
     inherit the caller's numba and BLAS threads in whatever state they are, where the server is a
     fresh single-threaded process."""
-    if "forkserver" not in multiprocessing.get_all_start_methods():
+    if not _has_fork_server():
         return False
     multiprocessing.forkserver.set_forkserver_preload(list(preload))
     with _environment(SINGLE_THREAD):  # the server's children inherit its environment

@@ -138,6 +138,21 @@ def test_run_scenes_returns_each_result_in_order(tmp_path):
     assert all(r.folder is None for r in results)
 
 
+def test_where_workers_are_spawned_they_give_the_same_results(tmp_path, monkeypatch):
+    """On macOS (and Windows) the pool spawns its workers instead of forking them from the fork
+    server; the results are the same."""
+    from ropekit.batch import executors
+
+    (tmp_path / "a.toml").write_text(cantilever_toml("a"))
+    scene = load_scene(tmp_path / "a.toml")
+    forked = run_scenes([scene], workers=1)
+    monkeypatch.setattr(executors, "_has_fork_server", lambda: False)
+    assert executors.LocalPool(1).start() is False
+    spawned = run_scenes([scene], workers=1)
+    assert forked[0].status == spawned[0].status == "completed"
+    np.testing.assert_array_equal(forked[0].trajectory.q, spawned[0].trajectory.q)
+
+
 def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
     (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
     (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n[grid]\n'
