@@ -47,6 +47,10 @@ contact distance; any less and a straight rope would touch itself."""
 CCD_RESCALING = 0.9
 """The collision check returns this share of the time of impact."""
 
+WHOLE_STEPS_EXACT = 2
+"""After this many collision checks in a row that allowed Newton's whole step, the barrier's
+Hessian is used as it is instead of projected onto positive semi-definite blocks."""
+
 
 class ContactState(NamedTuple):
     """What contact looks like at a state: active pairs, smallest gap [m] (inf when none is
@@ -161,6 +165,7 @@ class ContactSystem:
         self.moving = any(c.motion is not None for c in model.colliders)
         self._path = None  # colliders' vertices (start, end) of the current time step, and how far along
         self._along = 1.0
+        self._whole = 0  # collision checks in a row, this Newton solve, that allowed the whole step
         if self.moving:
             self.place(0.0)
 
@@ -174,9 +179,15 @@ class ContactSystem:
             self.parts[0].fixed = self._colliders_at(t)
             self._path, self._along = None, 1.0
 
+    def begin_solve(self) -> None:
+        """A Newton solve starts: its barrier Hessians are projected until its steps go through
+        whole (see force_and_stiffness)."""
+        self._whole = 0
+
     def begin_step(self, t0: float, t1: float) -> None:
-        """Start a time step: the colliders at their pose of t0, to travel to that of t1 with the
-        rods' Newton steps (step_limit)."""
+        """Start a time step (and its Newton solve): the colliders at their pose of t0, to travel
+        to that of t1 with the rods' Newton steps (step_limit)."""
+        self.begin_solve()
         if self.moving:
             start = self._colliders_at(t0)
             self.parts[0].fixed = start
@@ -267,8 +278,17 @@ class ContactSystem:
         return total
 
     def force_and_stiffness(self, q: np.ndarray, tangent: bool = True):
-        """Generalized barrier force dB/dq (ndof,) and its Hessian (CSR, projected part by part
-        onto positive semi-definite blocks as IPC does), at q."""
+        """Generalized barrier force dB/dq (ndof,) and its Hessian (CSR) at q.
+
+        While contacts form, the collision check cuts Newton's steps, and the Hessian is
+        projected pair by pair onto positive semi-definite blocks, as IPC does: each step then
+        heads downhill. Projected, it is not the tangent, and Newton converges only linearly (a
+        tenth per iteration on a settling pile); so once WHOLE_STEPS_EXACT checks in a row have
+        allowed the whole step, the Hessian is the exact one and Newton's rate quadratic again
+        (the first 0.4 s of 10 ropes x 40 elements falling into a box, fixed steps of 1/300 s:
+        8.5 iterations a step instead of 10.3, and no step cut instead of two)."""
+        projection = self._ipctk.PSDProjectionMethod
+        project = projection.NONE if self._whole >= WHOLE_STEPS_EXACT else projection.CLAMP
         v = self.vertices(q)
         n = 3 * len(v)
         g = np.zeros(n)
@@ -281,7 +301,7 @@ class ContactSystem:
             g += self.barrier.gradient(part.collisions, part.mesh, x)[:n]
             if tangent:
                 try:
-                    hp = self.barrier.hessian(part.collisions, part.mesh, x, self._ipctk.PSDProjectionMethod.CLAMP)
+                    hp = self.barrier.hessian(part.collisions, part.mesh, x, project)
                 except RuntimeError as exc:  # the toolkit's eigensolve of a degenerate pair: cut the step
                     raise ConvergenceError(f"the contact stiffness could not be evaluated ({exc})") from exc
                 hp = hp.tocsr()[:n, :n]
@@ -357,6 +377,7 @@ class ContactSystem:
             a = self._ipctk.compute_collision_free_stepsize(part.mesh, x0, x1, min_distance=part.dmin,
                                                             narrow_phase_ccd=self._ccd)
             alpha = min(alpha, float(a))
+        self._whole = self._whole + 1 if alpha >= 1.0 else 0
         if travel is not None:
             start, end = self._path
             self._along = 1.0 if alpha >= 1.0 else self._along + alpha * (1.0 - self._along)

@@ -114,6 +114,8 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
     """Newton iterations at a fixed load factor in a fixed chart. Returns (q, stats) or raises
     ConvergenceError."""
     red = reduce(problem.model, lam, time, near=q, chart=chart)
+    if problem.contact is not None:
+        problem.contact.begin_solve()
     return solve_reduced(
         lambda x: problem.residual_and_tangent(x, lam, chart),
         lambda x: problem.residual(x, lam, chart),
