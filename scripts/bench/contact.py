@@ -5,7 +5,7 @@ and the time spent in contact (barrier assembly and collision-free step sizes) p
 segment, so its growth with the number of segments shows. The baseline in the same run is the
 same pile with contact off (the ropes fall through each other and the floor). Each pile runs
 twice with contact: with the default adaptive steps, which resolve every impact, and with fixed
-steps (`--dt`, default 1/300 s, five per frame) and Newton allowed 25 iterations.
+steps (`--dt`, default 1/180 s, three per frame) and Newton allowed 25 iterations.
 
     python scripts/bench/contact.py                       # 5, 10, 20 ropes x 40 elements, 2 s
     python scripts/bench/contact.py --ropes 2 4 --elements 20 --duration 0.25
@@ -104,7 +104,7 @@ def main() -> None:
     parser.add_argument("--ropes", type=int, nargs="+", default=[5, 10, 20])
     parser.add_argument("--elements", type=int, default=40)
     parser.add_argument("--duration", type=float, default=2.0)
-    parser.add_argument("--dt", type=float, default=1 / 300,
+    parser.add_argument("--dt", type=float, default=1 / 180,
                         help="fixed time step [s] of the runs beside the adaptive ones (0: adaptive only)")
     args = parser.parse_args()
     print(json.dumps({"bench": "machine", "python": platform.python_version(), "processor": platform.machine()}))

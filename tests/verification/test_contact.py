@@ -146,9 +146,12 @@ def test_newton_converges_quadratically_on_a_settling_pile():
     assert model.contact_system.state(traj.q[-1]).pairs >= 4  # resting on the floor and on each other
 
 
-def test_rope_dropped_flat_rests_at_its_radius():
+@pytest.mark.parametrize("steps", [{}, {"adaptive": False, "dt": 1 / 180, "max_iterations": 25}],
+                         ids=["adaptive", "fixed 1/180 s"])
+def test_rope_dropped_flat_rests_at_its_radius(steps):
     """A rope (1 m, 10 mm, 10 elements) released flat 15 mm above a floor, with mass damping,
-    comes to rest lying on it.
+    comes to rest lying on it, with adaptive steps and with the fixed steps of the pile
+    benchmark (docs/contact.md).
 
     SOURCE: statics of a rope on a plane: its centerline rests at the height of its radius, and
     the floor carries its weight.
@@ -158,7 +161,7 @@ def test_rope_dropped_flat_rests_at_its_radius():
     """
     rope = rk.Rod("rope", rk.Line([0, 0, 0.02], [1, 0, 0.02]), SECTION, RUBBER, 10)
     model = rk.Model([rope], gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0])], damping=rk.Damping(alpha=10.0))
-    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=1.0, fps=30, **IMPACT))
+    traj = rk.solve_dynamic(model, rk.DynamicSettings(duration=1.0, fps=30, **IMPACT, **steps))
     z = _centerlines(traj, "rope", -1)[:, 2]
     weight = RUBBER.density * SECTION.area * 1.0 * 9.81
     force = model.contact_system.state(traj.q[-1]).resultant[2]
