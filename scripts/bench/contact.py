@@ -4,11 +4,13 @@ For each rope count: wall time of the run, steps, contact pairs and Newton itera
 and the time spent in contact (barrier assembly and collision-free step sizes) per step and per
 segment, so its growth with the number of segments shows. The baseline in the same run is the
 same pile with contact off (the ropes fall through each other and the floor). Each pile runs
-twice with contact: with the default adaptive steps, which resolve every impact, and with fixed
-steps (`--dt`, default 1/180 s, three per frame) and Newton allowed 25 iterations.
+with contact with the default adaptive steps, which resolve every impact, and with fixed
+steps (`--dt`, default 1/180 s, three per frame) and Newton allowed 25 iterations (`--steps`
+chooses).
 
     python scripts/bench/contact.py                       # 5, 10, 20 ropes x 40 elements, 2 s
     python scripts/bench/contact.py --ropes 2 4 --elements 20 --duration 0.25
+    python scripts/bench/contact.py --ropes 10 --steps fixed    # the goal's pile, fixed steps only
 """
 
 from __future__ import annotations
@@ -104,17 +106,18 @@ def main() -> None:
     parser.add_argument("--ropes", type=int, nargs="+", default=[5, 10, 20])
     parser.add_argument("--elements", type=int, default=40)
     parser.add_argument("--duration", type=float, default=2.0)
-    parser.add_argument("--dt", type=float, default=1 / 180,
-                        help="fixed time step [s] of the runs beside the adaptive ones (0: adaptive only)")
+    parser.add_argument("--steps", nargs="+", choices=["adaptive", "fixed"], default=["adaptive", "fixed"],
+                        help="the contact runs: adaptive steps, fixed steps of --dt, or both")
+    parser.add_argument("--dt", type=float, default=1 / 180, help="the fixed time step [s]")
     args = parser.parse_args()
     print(json.dumps({"bench": "machine", "python": platform.python_version(), "processor": platform.machine()}))
     spent = timed_contact()
     run(1, 4, 0.05, True, spent)  # compile the kernels and load the toolkit
     for n in args.ropes:
         print(json.dumps(run(n, args.elements, args.duration, False, spent)), flush=True)
-        print(json.dumps(run(n, args.elements, args.duration, True, spent)), flush=True)
-        if args.dt > 0:
-            print(json.dumps(run(n, args.elements, args.duration, True, spent, args.dt)), flush=True)
+        for steps in args.steps:
+            dt = args.dt if steps == "fixed" else None
+            print(json.dumps(run(n, args.elements, args.duration, True, spent, dt)), flush=True)
 
 
 if __name__ == "__main__":
