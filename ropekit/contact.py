@@ -92,6 +92,9 @@ class ContactSystem:
         # one thread: the toolkit's parallel sums would change the last bits from run to run,
         # and a rod resting on a symmetric support may then settle to either side
         ipctk.set_num_threads(1)
+        # its error lines ("unable to project matrix onto positive semi-definite cone") would
+        # reach the user's terminal for what is here a cut and retried step, reported as such
+        ipctk.set_logger_level(ipctk.LoggerLevel.critical)
         self._ipctk = ipctk
         self.model = model
         settings = model.contact or ContactSettings()
