@@ -3,14 +3,15 @@
 For each rope count: wall time of the run, steps, contact pairs and Newton iterations per step,
 and the time spent in contact (barrier assembly and collision-free step sizes) per step and per
 segment, so its growth with the number of segments shows. The baseline in the same run is the
-same pile with contact off (the ropes fall through each other and the floor). Each pile runs
-with contact with the default adaptive steps, which resolve every impact, and with fixed
-steps (`--dt`, default 1/180 s, three per frame) and Newton allowed 25 iterations (`--steps`
-chooses).
+same pile with contact off (the ropes fall through each other and the floor). With contact,
+each pile runs with fixed steps (`--dt`, default 1/180 s, three per frame) and Newton allowed 25
+iterations, and with `--steps adaptive fixed` also with the solver's default adaptive steps,
+which resolve every impact and take several times longer.
 
     python scripts/bench/contact.py                       # 5, 10, 20 ropes x 40 elements, 2 s
     python scripts/bench/contact.py --ropes 2 4 --elements 20 --duration 0.25
-    python scripts/bench/contact.py --ropes 10 --steps fixed    # the goal's pile, fixed steps only
+    python scripts/bench/contact.py --ropes 10                  # the goal's pile
+    python scripts/bench/contact.py --ropes 8 --elements 20 --duration 0.25 --steps adaptive fixed
 """
 
 from __future__ import annotations
@@ -106,8 +107,9 @@ def main() -> None:
     parser.add_argument("--ropes", type=int, nargs="+", default=[5, 10, 20])
     parser.add_argument("--elements", type=int, default=40)
     parser.add_argument("--duration", type=float, default=2.0)
-    parser.add_argument("--steps", nargs="+", choices=["adaptive", "fixed"], default=["adaptive", "fixed"],
-                        help="the contact runs: adaptive steps, fixed steps of --dt, or both")
+    parser.add_argument("--steps", nargs="+", choices=["adaptive", "fixed"], default=["fixed"],
+                        help="the contact runs: fixed steps of --dt (default), adaptive steps (the solver's "
+                             "default; 2 s of the 10-rope pile take about 400 s), or both")
     parser.add_argument("--dt", type=float, default=1 / 180, help="the fixed time step [s]")
     args = parser.parse_args()
     print(json.dumps({"bench": "machine", "python": platform.python_version(), "processor": platform.machine()}))
