@@ -178,8 +178,16 @@ class DaskCluster:
             return
         import dask  # imported with dask.distributed
 
-        # the workers' statistical profiler samples every 10 ms: a quarter more time per job here
-        settings = {"distributed.worker.profile.enabled": False}
+        settings = {
+            # the workers' statistical profiler samples every 10 ms: a quarter more time per job here
+            "distributed.worker.profile.enabled": False,
+            # the scheduler's, nannies' and workers' periodic checks (event-loop ticks every 20 ms,
+            # worker memory every 100 ms, system load every 500 ms) share the cores with the jobs:
+            # less often, a batch took 3% less time (median of 7 paired runs; 1% more to 16% less)
+            "distributed.admin.tick.interval": "500ms",
+            "distributed.worker.memory.monitor-interval": "1s",
+            "distributed.admin.system-monitor.interval": "2s",
+        }
         if self.start():
             # forked from the warm server, a worker starts at once; spawned, it spends a second on
             # importing distributed and ropekit and a quarter more on loading kernels
