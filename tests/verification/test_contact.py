@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from drops import drop, interpenetration_free
+from drops import drop, drop_model, interpenetration_free
 
 import ropekit as rk
 from ropekit.fem.fields import FieldSampler
@@ -111,28 +111,21 @@ def test_the_collision_check_is_skipped_only_where_it_returns_the_whole_step():
 
 
 def test_newton_converges_quadratically_on_a_settling_pile():
-    """Four ropes (20 elements, 0.5 m) dropped crossing each other onto a floor, 0.4 s of fixed
-    steps of 1/300 s: they land, stack and settle, in rope-rope and rope-floor contact.
+    """Four ropes of the random drops (drops.drop_model, seed 0) fall into their walled box with
+    a sphere, 0.5 s of fixed steps of 1/300 s: they land, stack and settle, in rope-rope,
+    rope-floor and rope-sphere contact.
 
     SOURCE: Newton's theorem: with the exact tangent r_{k+1} <= C r_k^2 near the solution; with
     an approximate one only r_{k+1} <= rho r_k. The barrier's Hessian projected onto positive
-    semi-definite blocks is such an approximation (measured here: 64% of the final iterations
-    quadratic, contraction up to 0.33), so it is used exact once the collision check lets
-    Newton's steps through whole (ContactSystem.force_and_stiffness).
+    semi-definite blocks is such an approximation (measured here: 65% of the final iterations
+    quadratic, against 98% exact), so it is used exact once the collision check lets Newton's
+    steps through whole (ContactSystem.force_and_stiffness).
     TOLERANCE: of the iterations from residuals below 1e-3 of a step's first (to 1e-9, above
     round-off), at least 95% satisfy r_{k+1} <= 1e3 r_k^2 (normalized by r_0; an active pair
     that appears or leaves within a step may break one), with no step cut.
     """
-    rng = np.random.default_rng(0)
-    rods = []
-    for i in range(4):
-        c = np.array([0.0, 0.0, 0.05 + 0.03 * i]) + np.append(rng.uniform(-0.05, 0.05, 2), 0.0)
-        a = rng.uniform(0.0, np.pi)
-        d = 0.25 * np.array([np.cos(a), np.sin(a), 0.0])
-        rods.append(rk.Rod(f"rope{i}", rk.Line(c - d, c + d), SECTION, RUBBER, 20))
-    model = rk.Model(rods, gravity=[0, 0, -9.81], colliders=[Plane(point=[0, 0, 0])], contact=ContactSettings(),
-                     damping=rk.Damping(alpha=2.0))
-    settings = rk.DynamicSettings(duration=0.4, fps=60, adaptive=False, dt=1 / 300, max_iterations=25, **IMPACT)
+    model = drop_model(0, ropes=4)
+    settings = rk.DynamicSettings(duration=0.5, fps=60, adaptive=False, dt=1 / 300, max_iterations=25, **IMPACT)
     solver = DynamicSolver(model, settings)
     histories = []
     traj = solver.run(on_step=lambda state, info: histories.append(np.asarray(info["residuals"]) / info["residuals"][0]))
