@@ -12,6 +12,8 @@ and otherwise the general sparse LU takes over.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
@@ -130,21 +132,25 @@ class _LastFactor:
         self.pattern: tuple[np.ndarray, np.ndarray] | None = None
 
     def factor(self, qdldl, upper: sp.csc_matrix):
-        if self.pattern is not None and np.array_equal(self.pattern[0], upper.indptr) \
-                and np.array_equal(self.pattern[1], upper.indices):
-            try:
-                self.solver.update(upper, upper=True)
-            except (ValueError, RuntimeError):
-                self.pattern = None
-                raise
+        pattern, self.pattern = self.pattern, None  # kept again only once this factorization succeeds
+        same = pattern is not None and np.array_equal(pattern[0], upper.indptr) \
+            and np.array_equal(pattern[1], upper.indices)
+        if same:
+            self.solver.update(upper, upper=True)
         else:
-            self.pattern = None  # a failed factorization leaves no solver behind
             self.solver = qdldl.Solver(upper, upper=True)
-            self.pattern = (upper.indptr.copy(), upper.indices.copy())
+            pattern = (upper.indptr.copy(), upper.indices.copy())
+        self.pattern = pattern
         return self.solver
 
 
 _LAST_LDL = _LastFactor()
+
+
+@lru_cache(maxsize=4)
+def _probe_vectors(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Two fixed generic vectors of length n for the symmetry probe of _ldl_solve (read only)."""
+    return 1.0 + 0.5 * np.sin(np.arange(n)), 1.0 + 0.5 * np.cos(1.7 * np.arange(n))
 
 
 def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
@@ -157,7 +163,7 @@ def _ldl_solve(csr: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray | None:
     # non-symmetric one (the residual test below is the safeguard) for a third of the cost of
     # forming A - A^T
     n = csr.shape[0]
-    u, w = 1.0 + 0.5 * np.sin(np.arange(n)), 1.0 + 0.5 * np.cos(1.7 * np.arange(n))
+    u, w = _probe_vectors(n)
     if abs(w @ (csr @ u) - u @ (csr @ w)) > 1e-12 * scale * np.linalg.norm(u) * np.linalg.norm(w):
         return None
     import qdldl  # the one place it is used
