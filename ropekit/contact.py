@@ -396,8 +396,8 @@ class ContactSystem:
         dmin + dhat for the others (a pair is active below that). Newton's later, small
         corrections pass; `2 delta <= s (D - dmin)` with s the check's own rescaling keeps a
         tenth of the gap, which the check would not have stopped at either."""
-        if part.built_at is None or part.built_at.shape != x0.shape or not np.array_equal(part.built_at, x0):
-            return False  # the active pairs are not those of x0
+        if not np.array_equal(part.built_at, x0):
+            return False  # the active pairs are not those of x0 (or none were built yet)
         delta = float(np.sqrt(np.max(np.einsum("ij,ij->i", x1 - x0, x1 - x0), initial=0.0)))
         nearest = float(np.sqrt(part.collisions.compute_minimum_distance(part.mesh, x0))) if len(part.collisions) \
             else part.dmin + part.dhat
