@@ -1,8 +1,8 @@
-"""Generate ropekit/fem/_kernels.py: strain jets and moment-load jets in closed form.
+"""Generate ropekit/fem/_kernels.py: energy, strain and moment-load jets in closed form.
 
 The strains of the paper (Eq. 3, 5-6, in the pole form of DESIGN.md) are written once here in
-sympy; their first and second derivatives with respect to the eight point unknowns
-z = (a1, a2, a3, a1', a2', a3', phi, phi') are differentiated symbolically and printed as
+sympy; they and the energy density (Eq. 13) are differentiated once and twice symbolically with
+respect to the eight point unknowns z = (a1, a2, a3, a1', a2', a3', phi, phi') and printed as
 plain scalar code that numba compiles. Run after changing a formula:
 
     python scripts/generate_kernels.py
@@ -61,14 +61,18 @@ def rotation_jacobian(zn, p):
     return sp.Matrix([d_theta1, d_theta2, d_theta3]), i2, i3, a / n
 
 
-def emit(name, args, outputs, doc):
-    """Print a numba function computing the flattened output expressions with CSE."""
+def emit(name, args, outputs, doc, returns=None):
+    """Print a numba function computing the flattened output expressions with CSE (and
+    returning `returns`, when given)."""
     flat = []
     targets = []
     for out_name, expr_list in outputs:
         for idx, expr in expr_list:
             targets.append(f"{out_name}[{idx}]")
             flat.append(expr)
+    if returns is not None:
+        targets.append("return")
+        flat.append(returns)
     repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
     printer = PythonCodePrinter({"standard": "python3"})
     lines = [
@@ -79,7 +83,8 @@ def emit(name, args, outputs, doc):
     for sym, expr in repl:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
     for tgt, expr in zip(targets, reduced):
-        lines.append(f"    {tgt} = {printer.doprint(expr)}")
+        sep = " " if tgt == "return" else " = "
+        lines.append(f"    {tgt}{sep}{printer.doprint(expr)}")
     return "\n".join(lines).replace("math.", "")
 
 
@@ -96,23 +101,10 @@ def main() -> None:
         "    p0, p1, p2 = p[0], p[1], p[2]",
     ]
     eps = strains(z, k, p)
-    eps_out, jac_out, hess_out = [], [], []
-    for i, s in enumerate(eps):
-        eps_out.append((i, s))
-        for j in range(8):
-            d = sp.diff(s, zs[j])
-            jac_out.append((f"{i}, {j}", d))
-            for m in range(j, 8):
-                hess_out.append((f"{i}, {j}, {m}", sp.diff(d, zs[m])))
-    strain_src = emit(
-        "strain_jet",
-        ["z", "k", "p", "eps", "jac", "hess"],
-        [("eps", eps_out), ("jac", jac_out), ("hess", hess_out)],
-        "Strains (e, rho1, rho2, rho3) at a point, their gradient (4, 8) and the upper triangle "
-        "of their Hessians (4, 8, 8) with respect to z = (a, a', phi, phi'). Eq. 3, 5-6.",
-    )
-    strain_src = strain_src.replace('"""\n', '"""\n' + "\n".join(unpack) + "\n", 1)
-    # without the Hessians: a force-only evaluation (Newton's converged iterate, energy checks)
+    eps_out = list(enumerate(eps))
+    jac = [[sp.diff(s, zs[j]) for j in range(8)] for s in eps]
+    jac_out = [(f"{i}, {j}", jac[i][j]) for i in range(4) for j in range(8)]
+    # without Hessians: the strains a bake reports at sample points
     grad_src = emit(
         "strain_grad",
         ["z", "k", "p", "eps", "jac"],
@@ -121,6 +113,38 @@ def main() -> None:
         "z = (a, a', phi, phi'). Eq. 3, 5-6.",
     )
     grad_src = grad_src.replace('"""\n', '"""\n' + "\n".join(unpack) + "\n", 1)
+
+    # The energy density (Eq. 13) and its derivatives as ONE expression set: weighting the
+    # strains' Hessians by the stresses inside the generated code lets the common-subexpression
+    # pass share them, and the Hessian entries that vanish (e depends on a alone, rho1 is linear
+    # in a' and phi') are never computed or summed.
+    ns = sp.symbols("n0:3", real=True)
+    stiff = sp.symbols("s0:4", real=True)
+    res = [eps[0]] + [eps[i] - ns[i - 1] for i in range(1, 4)]
+    psi = sum(stiff[i] * res[i] ** 2 for i in range(4)) / 2
+    grad = [sum(stiff[i] * res[i] * jac[i][j] for i in range(4)) for j in range(8)]
+    hess = [(f"{j}, {m}", sum(stiff[i] * (jac[i][j] * jac[i][m] + res[i] * sp.diff(jac[i][j], zs[m]))
+                               for i in range(4)))
+            for j in range(8) for m in range(j, 8)]
+    energy_unpack = "\n".join(unpack + ["    n0, n1, n2 = kn[0], kn[1], kn[2]",
+                                         "    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]"]) + "\n"
+    grad_out = [(j, grad[j]) for j in range(8)]
+    energy_src = emit(
+        "energy_jet",
+        ["z", "k", "kn", "p", "s", "grad", "hess"],
+        [("grad", grad_out), ("hess", hess)],
+        "Energy density psi [J/m] (Eq. 13) at a point of reference curvatures k and natural "
+        "curvatures kn [1/m], stiffnesses s = (EA, GJ, EI2, EI3); writes dpsi/dz (8,) and the "
+        "upper triangle of d2psi/dz2 (8, 8), z = (a, a', phi, phi'). Eq. 3, 5-6, 13.",
+        returns=psi,
+    ).replace('"""\n', '"""\n' + energy_unpack, 1)
+    energy_grad_src = emit(
+        "energy_grad",
+        ["z", "k", "kn", "p", "s", "grad"],
+        [("grad", grad_out)],
+        "energy_jet without the Hessian: psi [J/m], and dpsi/dz (8,) written into grad.",
+        returns=psi,
+    ).replace('"""\n', '"""\n' + energy_unpack, 1)
 
     # Generalized nodal forces of a point moment (dead: fixed global axis; follower: fixed
     # section components) conjugate to the node's (a1, a2, a3, phi), and their derivatives.
@@ -169,12 +193,12 @@ def main() -> None:
 
     header = (
         '"""GENERATED by scripts/generate_kernels.py: do not edit by hand.\n\n'
-        "Closed-form strain jets of the paper's beam (Eq. 3, 5-6) and point-moment load jets,\n"
-        'differentiated symbolically and compiled by numba."""\n\n'
+        "Closed-form energy and strain jets of the paper's beam (Eq. 3, 5-6, 13) and point-moment\n"
+        'load jets, differentiated symbolically and compiled by numba."""\n\n'
         "from math import cos, sin, sqrt\n\n"
         "from numba import njit\n\n\n"
     )
-    OUT.write_text(header + strain_src + "\n\n\n" + grad_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
+    OUT.write_text(header + energy_src + "\n\n\n" + energy_grad_src + "\n\n\n" + grad_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
                    + roll_src + "\n")
     print(f"wrote {OUT} ({len(OUT.read_text().splitlines())} lines)")
 

@@ -1,7 +1,7 @@
 """The paper's element: strain energy, internal force and exact tangent (Eq. 13-23).
 
 At each quadrature point z = G q_e + g0 (8 numbers, linear in the element's 14 unknowns), the
-strains (e, rho1, rho2, rho3) and their derivatives come in closed form from `_kernels`, and
+energy density and its derivatives come in closed form from `_kernels` (energy_jet), with
 
     psi = 1/2 (EA e^2 + GJ (rho1 - k1)^2 + EI2 (rho2 - k2)^2 + EI3 (rho3 - k3)^2)     (Eq. 13)
     f_e = sum_q w_q l G^T dpsi/dz,    K_e = sum_q w_q l G^T d2psi/dz2 G.
@@ -20,45 +20,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import roll_rate_jet, strain_grad, strain_jet
+from ._kernels import energy_grad, energy_jet, roll_rate_jet, strain_grad
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _point_energy_jet(z, k, kn, p, stiff, grad, hess, eps, jac, h4, with_tangent):
-    """psi, dpsi/dz (8,) and, with_tangent, d2psi/dz2 (8, 8) at one point of reference
-    curvatures k and natural curvatures kn; eps (4,), jac (4, 8) and h4 (4, 8, 8) are scratch
-    for the strain jet (only its upper triangles are read). Without the tangent the strains'
-    Hessians are not computed at all (strain_grad: a quarter of strain_jet's code)."""
-    if with_tangent:
-        strain_jet(z, k, p, eps, jac, h4)
-    else:
-        strain_grad(z, k, p, eps, jac)
-    r0 = eps[0]
-    r1, r2, r3 = eps[1] - kn[0], eps[2] - kn[1], eps[3] - kn[2]
-    res = (r0, r1, r2, r3)
-    psi = 0.5 * (stiff[0] * r0 * r0 + stiff[1] * r1 * r1 + stiff[2] * r2 * r2 + stiff[3] * r3 * r3)
-    for j in range(8):
-        acc = 0.0
-        for i in range(4):
-            acc += stiff[i] * res[i] * jac[i, j]
-        grad[j] = acc
-    if not with_tangent:
-        return psi
-    for j in range(8):
-        for m in range(j, 8):
-            acc = 0.0
-            for i in range(4):
-                acc += stiff[i] * (jac[i, j] * jac[i, m] + res[i] * h4[i, j, m])
-            hess[j, m] = acc
-            hess[m, j] = acc
-    return psi
+POSITION = np.array([0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12])
+"""The element unknowns that a and a' depend on (u, v, w and their slopes at both nodes); the
+other two, phi at each node, enter only phi and phi' (shape.point_operator)."""
 
 
 @njit(cache=True, nogil=True)
 def _scratch():
     """Work arrays of one element evaluation, allocated once per thread of work."""
-    return (np.empty(14), np.empty(8), np.empty(8), np.empty((8, 8)), np.empty((8, 14)),
-            np.empty(14), np.empty((14, 14)), np.empty(4), np.empty((4, 8)), np.empty((4, 8, 8)),
+    return (np.empty(14), np.empty(12), np.empty(8), np.empty(8), np.empty((8, 8)), np.empty((6, 12)),
+            np.empty((8, 12)), np.empty(14), np.empty((14, 14)), np.empty((12, 12)), np.empty((12, 2)),
             np.empty(14), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
@@ -109,58 +83,91 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
-    """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e]."""
-    qe, z, grad, hess, hg, f, kk, eps, jac, h4, u, hd, w_a, dw_a, w_b, dw_b = scratch
+    """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e].
+
+    G splits into P = G[0:6, POSITION] (a and a' from the positions and slopes) and the 2 x 2
+    R = G[6:8, (6, 13)] (phi and phi' from the two rolls), so G^T H G is formed from P^T H P
+    (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one."""
+    (qe, qp, z, grad, hess, P, T, f, kk, kpp, kpr, u, hd, w_a, dw_a, w_b, dw_b) = scratch
     poles, end_poles, converts, end_tangent, branches = chart
     n_q = weights.shape[1]
     for j in range(14):
         qe[j] = q[element_dofs[e, j]]
     convert = converts[e]
     if convert:
-        raw = _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, hg[0:3, 0:3],
+        raw = _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, T[0:3, 0:3],
                               w_a, dw_a, w_b, dw_b)
         qe[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi  # chart.continued
     else:
         qe[13] += branches[e]  # constant: a ring's closed-in twist (Rod.twist_turns) or zero
+    for j in range(12):
+        qp[j] = qe[POSITION[j]]
     f[:] = 0.0
-    if with_tangent:
-        kk[:, :] = 0.0
+    kpp[:, :] = 0.0
+    kpr[:, :] = 0.0
+    k66 = k613 = k1313 = 0.0
     en = 0.0
     for iq in range(n_q):
         g = G[e, iq]
-        for i in range(8):
+        for i in range(6):
+            for j in range(12):
+                P[i, j] = g[i, POSITION[j]]
+        r00, r01, r10, r11 = g[6, 6], g[6, 13], g[7, 6], g[7, 13]
+        for i in range(6):
             acc = 0.0
-            for j in range(14):
-                acc += g[i, j] * qe[j]
+            for j in range(12):
+                acc += P[i, j] * qp[j]
             z[i] = acc
         z[0] += 1.0
+        z[6] = r00 * qe[6] + r01 * qe[13]
+        z[7] = r10 * qe[6] + r11 * qe[13]
         w = weights[e, iq]
-        en += w * _point_energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess, eps, jac, h4,
-                                    with_tangent)
-        for j in range(14):
-            acc = 0.0
-            for i in range(8):
-                acc += g[i, j] * grad[i]
-            f[j] += w * acc
         if with_tangent:
-            # G^T H G, skipping the zeros of G (a straight element's G has 28 of 112 nonzero)
-            hg[:, :] = 0.0
-            for b in range(14):
-                for m in range(8):
-                    gmb = g[m, b]
-                    if gmb != 0.0:
-                        for i in range(8):
-                            hg[i, b] += hess[i, m] * gmb
-            for a in range(14):
-                for i in range(8):
-                    gia = w * g[i, a]
-                    if gia != 0.0:
-                        for b in range(a, 14):
-                            kk[a, b] += gia * hg[i, b]
+            en += w * energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess)
+        else:
+            en += w * energy_grad(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad)
+        for j in range(12):
+            acc = 0.0
+            for i in range(6):
+                acc += P[i, j] * grad[i]
+            f[POSITION[j]] += w * acc
+        f[6] += w * (r00 * grad[6] + r10 * grad[7])
+        f[13] += w * (r01 * grad[6] + r11 * grad[7])
+        if not with_tangent:
+            continue
+        for j in range(8):  # energy_jet writes the upper triangle
+            for m in range(j + 1, 8):
+                hess[m, j] = hess[j, m]
+        for i in range(8):  # T = w H[:, 0:6] P
+            for b in range(12):
+                acc = 0.0
+                for m in range(6):
+                    acc += hess[i, m] * P[m, b]
+                T[i, b] = w * acc
+        for a in range(12):
+            for b in range(a, 12):
+                acc = 0.0
+                for i in range(6):
+                    acc += P[i, a] * T[i, b]
+                kpp[a, b] += acc
+            # P^T H R, from the rows of T that belong to phi and phi'
+            kpr[a, 0] += r00 * T[6, a] + r10 * T[7, a]
+            kpr[a, 1] += r01 * T[6, a] + r11 * T[7, a]
+        h66, h67, h77 = w * hess[6, 6], w * hess[6, 7], w * hess[7, 7]
+        k66 += r00 * (h66 * r00 + h67 * r10) + r10 * (h67 * r00 + h77 * r10)
+        k613 += r00 * (h66 * r01 + h67 * r11) + r10 * (h67 * r01 + h77 * r11)
+        k1313 += r01 * (h66 * r01 + h67 * r11) + r11 * (h67 * r01 + h77 * r11)
     if with_tangent:
-        for a in range(14):
-            for b in range(a + 1, 14):
-                kk[b, a] = kk[a, b]
+        for a in range(12):
+            pa = POSITION[a]
+            for b in range(a, 12):
+                pb = POSITION[b]
+                kk[pa, pb] = kpp[a, b]
+                kk[pb, pa] = kpp[a, b]
+            kk[pa, 6] = kk[6, pa] = kpr[a, 0]
+            kk[pa, 13] = kk[13, pa] = kpr[a, 1]
+        kk[6, 6], kk[13, 13] = k66, k1313
+        kk[6, 13] = kk[13, 6] = k613
     if convert:
         _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent)
     fe[e] = f

@@ -433,7 +433,7 @@ def page(summary: dict, with_figures: bool) -> str:
     for m in el["mattiasson"]:
         lines.append(f"| {m['alpha']:g} | {m['v_over_L']:.5f} | {m['elliptic_v']:.6f} | {m['u_over_L']:.5f} | "
                      f"{m['elliptic_u']:.6f} |")
-    lines += ["", *( [f"![elastica convergence](convergence_elastica.png)", ""] if with_figures else []),
+    lines += ["", *( ["![elastica convergence](convergence_elastica.png)", ""] if with_figures else []),
               f"Tip error / L (Euclidean, in the plane of bending); rates fitted over "
               f"{el['fit_meshes'][0]}..{el['fit_meshes'][1]} elements:", ""]
     header = "| PL^2/EI | tip angle | gap between references |" + "".join(
