@@ -123,7 +123,11 @@ def main() -> None:
     res = [eps[0]] + [eps[i] - ns[i - 1] for i in range(1, 4)]
     psi = sum(stiff[i] * res[i] ** 2 for i in range(4)) / 2
     grad = [sum(stiff[i] * res[i] * jac[i][j] for i in range(4)) for j in range(8)]
-    hess = [(f"{j}, {m}", sum(stiff[i] * (jac[i][j] * jac[i][m] + res[i] * sp.diff(jac[i][j], zs[m]))
+    # the axial force weighting e's own Hessian is an argument, `tension`: EA e for the exact
+    # tangent, or the force of the linearized strain for Newton's mixed iterates (element.py)
+    tension = sp.Symbol("tension", real=True)
+    weight = [tension] + [stiff[i] * res[i] for i in range(1, 4)]
+    hess = [(f"{j}, {m}", sum(stiff[i] * jac[i][j] * jac[i][m] + weight[i] * sp.diff(jac[i][j], zs[m])
                                for i in range(4)))
             for j in range(8) for m in range(j, 8)]
     energy_unpack = "\n".join(unpack + ["    n0, n1, n2 = kn[0], kn[1], kn[2]",
@@ -131,11 +135,13 @@ def main() -> None:
     grad_out = [(j, grad[j]) for j in range(8)]
     energy_src = emit(
         "energy_jet",
-        ["z", "k", "kn", "p", "s", "grad", "hess"],
+        ["z", "k", "kn", "p", "s", "tension", "grad", "hess"],
         [("grad", grad_out), ("hess", hess)],
         "Energy density psi [J/m] (Eq. 13) at a point of reference curvatures k and natural "
         "curvatures kn [1/m], stiffnesses s = (EA, GJ, EI2, EI3); writes dpsi/dz (8,) and the "
-        "upper triangle of d2psi/dz2 (8, 8), z = (a, a', phi, phi'). Eq. 3, 5-6, 13.",
+        "upper triangle of d2psi/dz2 (8, 8), z = (a, a', phi, phi'), with `tension` [N] in place "
+        "of EA e where it weights the Hessian of e (the exact Hessian for tension = EA e). "
+        "Eq. 3, 5-6, 13.",
         returns=psi,
     ).replace('"""\n', '"""\n' + energy_unpack, 1)
     energy_grad_src = emit(

@@ -17,6 +17,14 @@ from .element import element_forces
 _NO_TANGENT = np.zeros((1, 14, 14))
 """Placeholder tangent array for force-only evaluations (the kernel does not touch it)."""
 
+MIXED_NEWTON = True
+"""Whether Newton's iterates weight the Hessian of the axial strain by the axial force of the
+strain linearized at the previous iterate (the mixed integration-point Newton of Magisano,
+Leonetti & Garcea, CMAME 2017, for the axial stress alone). Residuals, solutions and the
+asymptotic rate are those of plain Newton; only the tangents of the second and later iterates
+change, where a slender rod's linearized step has stretched it and EA (|a| - 1) holds a spurious
+axial force, stiffening or softening the tangent against bending."""
+
 
 class Assembler:
     """Internal energy, force (ndof,) and tangent (CSR, ndof x ndof) of a mesh at q.
@@ -32,12 +40,24 @@ class Assembler:
         # the energy of the last evaluation: a solver asks for the energy of the state its
         # Newton iteration has just evaluated (the dynamic energy check), which then costs nothing
         self._last = (None, None, 0.0)
+        self._tangents = None  # (E, Q, 3): unit tangents at the last mixed iterate
+        self._iterating = False  # whether they belong to the current Newton solve
 
-    def _evaluate(self, q, chart, fe, ke, tangent):
+    def begin_newton(self) -> None:
+        """Start a Newton solve: its first mixed tangent is the exact one."""
+        self._iterating = False
+
+    def _evaluate(self, q, chart, fe, ke, tangent, mixed=False):
         m = self.mesh
         chart = chart if chart is not None else m.reference_chart
+        mode = 0
+        if tangent and mixed and MIXED_NEWTON:
+            if self._tangents is None:
+                self._tangents = np.zeros(m.quadrature_weights.shape + (3,))
+            mode = 2 if self._iterating else 1
+            self._iterating = True
         energy = element_forces(m.G, m.quadrature_weights, m.kq, self.natural, chart.arrays, m.stiffness,
-                                m.element_dofs, q, fe, ke, tangent)
+                                m.element_dofs, q, fe, ke, tangent, mode, self._tangents)
         self._last = (np.array(q, dtype=float), chart, energy)
         return energy
 
@@ -68,11 +88,12 @@ class Assembler:
         """Sum element blocks (E, 14, 14) into a global CSR matrix of the mesh's pattern."""
         return blocks_to_csr(blocks, self.mesh.element_dofs, self.mesh.dof_count)
 
-    def force_and_blocks(self, q: np.ndarray, chart=None) -> tuple[np.ndarray, BlockMatrix]:
-        """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays)."""
+    def force_and_blocks(self, q: np.ndarray, chart=None, mixed: bool = False) -> tuple[np.ndarray, BlockMatrix]:
+        """Internal force (ndof,) and the exact tangent kept as element blocks (fresh arrays);
+        with `mixed`, the tangent of a Newton iterate (MIXED_NEWTON; begin_newton first)."""
         fe = np.empty((self.mesh.element_count, 14))
         ke = np.empty((self.mesh.element_count, 14, 14))
-        self._evaluate(q, chart, fe, ke, True)
+        self._evaluate(q, chart, fe, ke, True, mixed)
         return self.mesh.scatter(fe), BlockMatrix(ke, self.mesh.element_dofs, self.mesh.dof_count)
 
     def force_and_tangent(self, q: np.ndarray, chart=None) -> tuple[np.ndarray, sp.csr_matrix]:

@@ -82,12 +82,33 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch):
+def _tension(z, ea, mixed, kept):
+    """The axial force [N] that weights the Hessian of e at a point (see _element's `mixed`);
+    with mixed, the point's unit tangent is kept in `kept` (3,) for the next iterate."""
+    size = np.sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2])
+    if mixed == 2:
+        tension = ea * (kept[0] * z[0] + kept[1] * z[1] + kept[2] * z[2] - 1.0)
+    else:
+        tension = ea * (size - 1.0)
+    if mixed:
+        for i in range(3):
+            kept[i] = z[i] / size
+    return tension
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents,
+             scratch):
     """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e].
 
     G splits into P = G[0:6, POSITION] (a and a' from the positions and slopes) and the 2 x 2
     R = G[6:8, (6, 13)] (phi and phi' from the two rolls), so G^T H G is formed from P^T H P
-    (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one."""
+    (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one.
+
+    `mixed` (tangent evaluations only): 0 the exact tangent; 1 also keep each point's unit
+    tangent a/|a| in `tangents` (E, Q, 3); 2 weight the Hessian of e by the axial force of the
+    strain linearized at the kept tangents, EA (a_kept . a - 1), instead of EA (|a| - 1), and
+    keep the new ones (Newton's mixed iterates, MIXED_NEWTON)."""
     (qe, qp, z, grad, hess, P, T, f, kk, kpp, kpr, u, hd, w_a, dw_a, w_b, dw_b) = scratch
     poles, end_poles, converts, end_tangent, branches = chart
     n_q = weights.shape[1]
@@ -123,7 +144,8 @@ def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, w
         z[7] = r10 * qe[6] + r11 * qe[13]
         w = weights[e, iq]
         if with_tangent:
-            en += w * energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad, hess)
+            tension = _tension(z, stiffness[e, 0], mixed, tangents[e, iq] if mixed else tangents[0, 0])
+            en += w * energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], tension, grad, hess)
         else:
             en += w * energy_grad(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad)
         for j in range(12):
@@ -198,20 +220,21 @@ def _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent):
 
 
 @njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _elements_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
     energy = np.zeros(weights.shape[0])
     for e in prange(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
-                             _scratch())
+        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+                             tangents, _scratch())
     return energy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _elements_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def _elements_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
     energy = np.zeros(weights.shape[0])
     scratch = _scratch()
     for e in range(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, scratch)
+        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+                             tangents, scratch)
     return energy
 
 
@@ -219,7 +242,8 @@ PARALLEL_ELEMENTS = 400
 """Below this many elements the thread start-up costs more than it saves."""
 
 
-def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent):
+def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed=0,
+                   tangents=None):
     """Element energies (E,), forces fe (E, 14) and tangents ke (E, 14, 14), in place.
 
     G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3) the
@@ -227,10 +251,17 @@ def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke
     chart = (poles (E, 3) in reference components, end_poles (E, 3) the pole of each end
     node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
     a_end = end_tangent q_e + e1, branches (E,) [rad] where each conversion is continued from)
-    as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3).
+    as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3); `mixed` and the unit
+    tangents kept between Newton iterates, `tangents` (E, Q, 3), as in _element.
     """
+    if tangents is None:
+        tangents = _NO_TANGENTS
     kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
-    return kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent)
+    return kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
+                  mixed if with_tangent else 0, tangents)
+
+
+_NO_TANGENTS = np.zeros((1, 1, 3))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -205,7 +205,7 @@ class DynamicSolver:
             a1, v1 = kinematics(x)
             inertia = self.mass @ ((1.0 - am) * a1 + am * a0 + alpha * ((1.0 - af) * v1 + af * v0))
             if with_tangent:
-                r, k = self.problem.residual_and_tangent(x, 1.0, chart)
+                r, k = self.problem.residual_and_tangent(x, 1.0, chart, mixed=True)
                 k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af, out=k.blocks)
             else:
                 r, k = self.problem.residual(x, 1.0, chart), None
@@ -229,6 +229,7 @@ class DynamicSolver:
                     np.linalg.norm(self.mass @ v0) / dt,
                     0.0 if state.reaction is None else np.linalg.norm(state.reaction), 1e-300)
         guess = self.predict(state, t1)
+        self.problem.begin_newton()
         if contact is not None:  # the guess must not pass through anything either
             free = contact.step_limit(q0, guess - q0)
             if free < 1.0:

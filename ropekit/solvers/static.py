@@ -84,10 +84,16 @@ class StaticProblem:
             r += self.contact.force_and_stiffness(q, tangent=False)[0]
         return r
 
-    def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None):
+    def begin_newton(self) -> None:
+        """Start a Newton solve (Assembler.begin_newton)."""
+        self.assembler.begin_newton()
+        self._laying[1].begin_newton()
+
+    def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None, mixed: bool = False):
         """Residual (ndof,) and tangent (a BlockMatrix: element blocks plus the moment loads'
-        stiffness as extra entries) at q in `chart` and load factor lam."""
-        f, k = self.assembler_at(lam).force_and_blocks(q, chart)
+        stiffness as extra entries) at q in `chart` and load factor lam; with `mixed`, the
+        tangent of a Newton iterate (Assembler.force_and_blocks)."""
+        f, k = self.assembler_at(lam).force_and_blocks(q, chart, mixed)
         r = f - lam * self.dead
         extra = None
         if self.moments:
@@ -114,10 +120,11 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
     """Newton iterations at a fixed load factor in a fixed chart. Returns (q, stats) or raises
     ConvergenceError."""
     red = reduce(problem.model, lam, time, near=q, chart=chart)
+    problem.begin_newton()
     if problem.contact is not None:
         problem.contact.begin_solve()
     return solve_reduced(
-        lambda x: problem.residual_and_tangent(x, lam, chart),
+        lambda x: problem.residual_and_tangent(x, lam, chart, mixed=True),
         lambda x: problem.residual(x, lam, chart),
         red, q, settings, lambda x: problem.load_norm(x, lam, chart), where=f"load factor {lam:.6g}",
         element_dofs=problem.model.mesh.element_dofs, floor=residual_floor(problem.model.mesh),
