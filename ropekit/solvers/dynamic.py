@@ -134,6 +134,7 @@ class DynamicSolver:
         total_mass = float(np.sum(mesh.mass_per_length * mesh.element_length))
         self._energy_scale = total_mass * float(np.linalg.norm(model.gravity)) * self._length
         self.carrier = model.constraint_system.carrier
+        self._rates: list[float] = []  # Newton's contractions in the last step (newton.CONFIDENT)
 
     # ---------------------------------------------------------------- energies
     def _gravity_offset(self) -> float:
@@ -239,7 +240,7 @@ class DynamicSolver:
             self.settings, lambda x: scale, where=f"t = {t1:.6g} s (dt = {dt:.3g} s)",
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
             step_limit=None if contact is None else contact.step_limit,
-            arrived=None if contact is None or not contact.moving else contact.arrived,
+            arrived=None if contact is None or not contact.moving else contact.arrived, rates=self._rates,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)

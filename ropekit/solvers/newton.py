@@ -21,10 +21,14 @@ DIVERGENCE_LIMIT = 1e6
 """From the fourth iterate on, a residual this many times the first one stops Newton early."""
 
 CONFIDENT = 0.1
-"""Newton evaluates the next iterate without its tangent when the quadratic rate of the last two
-residuals, r_k (r_k / r_(k-1))^2, predicts it below this share of the tolerance: the tangent of
-the converged iterate is never used (it is half of an element evaluation, and all of a contact
-Hessian). A prediction that fails costs one tangent evaluation at that point."""
+"""Newton evaluates the next iterate without its tangent when its residual is predicted below
+this share of the tolerance: the tangent of the converged iterate is never used (it is most of
+an element evaluation, and all of a contact Hessian). A prediction that fails costs one tangent
+evaluation at that point. The prediction is C r_k^2, with C the contraction r_(k+1) / r_k^2
+that the previous solve saw after the same iteration, when the caller keeps one (`rates`: a
+run's time steps converge alike), and else the quadratic rate of the last two residuals,
+r_k (r_k / r_(k-1))^2. A slender rod's second iterate contracts little and its third by many
+orders (1,000 groom strands: 3e-5, 5e-6, 1e-12 N), which only the former foresees."""
 
 
 def line_search(residual_and_tangent: Callable, residual: Callable, system, q: np.ndarray,
@@ -48,6 +52,23 @@ def line_search(residual_and_tangent: Callable, residual: Callable, system, q: n
             break
         alpha *= 0.5
     return alpha, None
+
+
+def _predicted(history: list[float], rates: list[float] | None) -> float:
+    """The next residual as CONFIDENT predicts it."""
+    k = len(history) - 1
+    if rates is not None and k < len(rates):
+        return rates[k] * history[-1] ** 2
+    if len(history) >= 2 and history[-2] > 0.0:
+        return history[-1] * (history[-1] / history[-2]) ** 2
+    return np.inf
+
+
+def _converged(q, history, r, rates):
+    """solve_reduced's result; keeps the contractions of this solve in `rates`."""
+    if rates is not None:
+        rates[:] = [b / a**2 if a > 0.0 else np.inf for a, b in zip(history[:-1], history[1:])]
+    return q, {"iterations": len(history) - 1, "residuals": history, "residual_vector": r}
 
 
 def residual_floor(mesh) -> float:
@@ -74,7 +95,8 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
-                  floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None):
+                  floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None,
+                  rates: list[float] | None = None):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
@@ -83,7 +105,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     `floor` is the residual's round-off level (see `residual_floor`): a tolerance below it would
     never be met. `step_limit(q, dq)` (contact) gives a collision-free fraction of a step;
     every step is cut to it before the line search. `arrived()` (moving colliders, which travel
-    with the steps) must hold before Newton may stop.
+    with the steps) must hold before Newton may stop. `rates`: see CONFIDENT.
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -109,7 +131,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         there = arrived is None or arrived()
         target = max(settings.residual_tolerance * scale, floor)
         if there and norm <= target:
-            return q, {"iterations": it, "residuals": history, "residual_vector": r}
+            return _converged(q, history, r, rates)
         if it == settings.max_iterations:
             break
         if k is None:  # evaluated without its tangent on a prediction of convergence that failed
@@ -125,8 +147,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             free = step_limit(q, dq)
             if free < 1.0:
                 dq = free * dq
-        converging = arrived is None and len(history) >= 2 and history[-2] > 0.0 and \
-            history[-1] * (history[-1] / history[-2]) ** 2 < CONFIDENT * target
+        converging = arrived is None and _predicted(history, rates) < CONFIDENT * target
         evaluate = (lambda x: (residual(x), None)) if converging else residual_and_tangent
         if settings.line_search:
             alpha, evaluated = line_search(evaluate, residual, system, q, dq, norm)
@@ -137,7 +158,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
                 norm <= 1e3 * settings.residual_tolerance * scale and (arrived is None or arrived()):
             r_final = evaluated[0] if evaluated is not None else residual(q)
             history.append(float(np.linalg.norm(system.project(r_final))))
-            return q, {"iterations": it + 1, "residuals": history, "residual_vector": r_final}
+            return _converged(q, history, r_final, rates)
     last = f"{history[-1]:.3e}" if history else "non-finite"
     raise ConvergenceError(
         f"Newton did not converge at {where} in {settings.max_iterations} iterations "
