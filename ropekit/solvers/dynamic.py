@@ -241,6 +241,7 @@ class DynamicSolver:
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
             step_limit=None if contact is None else contact.step_limit,
             arrived=None if contact is None or not contact.moving else contact.arrived, rates=self._rates,
+            restart=self.problem.begin_newton,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)
@@ -284,9 +285,12 @@ class DynamicSolver:
         """The state with its chart's conversions followed to it and, with the adaptive chart,
         re-anchored where a pole nears a tangent (fem/chart.py): the same physical frames and
         angular velocities, phi and its rates re-expressed."""
+        # following moves only the branches the conversions are continued from, not the
+        # conversions at q, so the force at q is the same in both charts (to round-off: 1e-15
+        # of it on a groom) and generalized-alpha's next step may start from it
         chart = state.chart.follow(self.model.mesh, state.q)
         if chart is not state.chart:
-            state = replace(state, chart=chart, force=None)  # a force in the old chart's unknowns
+            state = replace(state, chart=chart)
         if self.anchoring is None:
             return state, 0
         moved = self.anchoring.reanchor(state.chart, state.q, state.v, state.a)

@@ -96,7 +96,7 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
                   floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None,
-                  rates: list[float] | None = None):
+                  rates: list[float] | None = None, restart: Callable | None = None):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
@@ -105,7 +105,10 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     `floor` is the residual's round-off level (see `residual_floor`): a tolerance below it would
     never be met. `step_limit(q, dq)` (contact) gives a collision-free fraction of a step;
     every step is cut to it before the line search. `arrived()` (moving colliders, which travel
-    with the steps) must hold before Newton may stop. `rates`: see CONFIDENT.
+    with the steps) must hold before Newton may stop. `rates`: see CONFIDENT. `restart()` makes
+    the next tangent exact where a mixed one is asked for (Assembler.begin_newton): Newton calls
+    it, and evaluates that iterate's tangent again, when an iterate after the first has a
+    residual above the first one's (the first may legitimately spike, see line_search).
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -128,6 +131,9 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         history.append(norm)
         if it >= 3 and norm > DIVERGENCE_LIMIT * history[0]:
             break  # diverging: fail now so the caller can cut its step
+        if restart is not None and len(history) >= 3 and norm > history[0]:
+            restart()  # diverging from a mixed iterate: this one's tangent exact
+            k = None
         there = arrived is None or arrived()
         target = max(settings.residual_tolerance * scale, floor)
         if there and norm <= target:

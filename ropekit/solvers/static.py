@@ -129,6 +129,7 @@ def newton(problem: StaticProblem, q: np.ndarray, lam: float, settings: StaticSe
         red, q, settings, lambda x: problem.load_norm(x, lam, chart), where=f"load factor {lam:.6g}",
         element_dofs=problem.model.mesh.element_dofs, floor=residual_floor(problem.model.mesh),
         step_limit=None if problem.contact is None else problem.contact.step_limit,
+        restart=problem.begin_newton,
     )
 
 

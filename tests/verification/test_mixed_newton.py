@@ -49,7 +49,8 @@ def test_static_solutions_are_plain_newtons_in_fewer_iterations(name, monkeypatc
 
     TOLERANCE: the two solutions agree to 1e-9 of the largest unknown (each is converged to the
     solver's residual tolerance, 1e-7 of the load); the mixed iterates take fewer Newton
-    iterations in all (measured: 40 to 42 against 49 to 62).
+    iterations in all (measured: 40 to 44 against 49 to 54 on the four cases, 56 and 53 against
+    62 and 59 on the hair, where some load steps restart from the exact tangent).
     """
     results = {}
     for mixed in (False, True):
