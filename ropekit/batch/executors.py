@@ -39,6 +39,8 @@ SINGLE_THREAD = {name: "1" for name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", 
 
 WARM_MODULE = "ropekit.batch.warm"
 """What the fork server imports before it forks a worker of the local pool."""
+SERVER_MARK = "ROPEKIT_FORK_SERVER"
+"""Set in the fork server's environment only, where WARM_MODULE reads it (and takes it out)."""
 DASK_PRELOAD = ("distributed", WARM_MODULE)
 """What it imports when it serves a Dask LocalCluster's workers (whichever starts it first)."""
 
@@ -79,7 +81,7 @@ def _fork_server(preload: Sequence[str]) -> bool:
     if not _has_fork_server():
         return False
     multiprocessing.forkserver.set_forkserver_preload(list(preload))
-    with _environment(SINGLE_THREAD):  # the server's children inherit its environment
+    with _environment({**SINGLE_THREAD, SERVER_MARK: "1"}):  # the server's children inherit its environment
         multiprocessing.forkserver.ensure_running()
     return True
 

@@ -6,13 +6,22 @@ The fork server must stay single-threaded, or its children would inherit a threa
 threads did not survive the fork. So the scene runs only where numba's parallel kernels start no
 thread: one thread on the OpenMP layer (the work-queue layer starts one even for a single thread).
 Elsewhere the server only imports.
+
+The server ends when the command that started it closes its pipe, and nothing it holds needs
+finalizing; it then leaves at once, without the interpreter's teardown (0.2 to 0.3 s with
+numba's code generator loaded), during which it kept the command's stdout and stderr open and a
+program reading them waited.
 """
 
 from __future__ import annotations
 
+import atexit
+import os
+
 import numba
 
 from .. import run  # noqa: F401  (the solvers, when the scene does not run)
+from .executors import SERVER_MARK
 from .job import COMPLETED, run_job
 
 SCENE = {
@@ -54,3 +63,7 @@ def warm_up() -> bool:
 
 WARMED = warm_up()
 """Whether the scene ran (else the server has only imported)."""
+
+if os.environ.pop(SERVER_MARK, None) == "1":  # this process is the fork server
+    # its workers, forked later, neither see the mark nor run exit handlers (they leave by os._exit)
+    atexit.register(os._exit, 0)

@@ -55,3 +55,19 @@ def test_the_fork_server_warms_up_only_where_it_stays_single_threaded(env, warme
     assert threads == 1
     assert ran is warmed
     assert layer == ("omp" if warmed else env.get("NUMBA_THREADING_LAYER", "default"))
+
+
+# an exit handler registered before the fork server's modules: it runs at a normal exit only
+EXIT = ("import atexit, os, sys; atexit.register(lambda: print('torn down', flush=True)); "
+        "import ropekit.batch.warm; print(os.environ.get('ROPEKIT_FORK_SERVER'), flush=True)")
+
+
+@pytest.mark.parametrize("server", [True, False], ids=["the fork server", "elsewhere"])
+def test_the_fork_server_leaves_without_the_interpreter_teardown(server):
+    """The fork server, marked by executors.SERVER_MARK in its environment, exits at once when
+    its parent is done (a reader of the command's pipes no longer waits for its teardown); it
+    takes the mark out, so that its workers do not inherit it. Any other process importing the
+    module exits normally."""
+    from ropekit.batch.executors import SERVER_MARK
+    out = _python(EXIT, **SINGLE_THREAD, **({SERVER_MARK: "1"} if server else {})).splitlines()
+    assert out == (["None"] if server else ["None", "torn down"])
