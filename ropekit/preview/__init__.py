@@ -2,10 +2,14 @@
 or GIF, with no display and no GPU (see docs/preview.md).
 
 pyvista and VTK are imported by `render` only, when the first frame is rendered; imageio by
-`movie`, when a movie is written. Importing this package costs numpy only.
+`movie`, when a movie is written. The names are imported on first use, so that the command line
+can read the options' choices without loading the solvers.
 """
 
-from .options import PreviewOptions
-from .outputs import Frame, Preview, preview_scene, render_frames, write_preview
+from ..lazy import exports
 
-__all__ = ["Frame", "Preview", "PreviewOptions", "preview_scene", "render_frames", "write_preview"]
+_MODULES = {
+    ".options": ["PreviewOptions"],
+    ".outputs": ["Frame", "Preview", "preview_scene", "render_frames", "write_preview"],
+}
+__getattr__, __dir__, __all__ = exports(__name__, _MODULES)

@@ -24,6 +24,7 @@ def _python(code: str, **env: str) -> str:
 
 def test_the_package_and_the_command_line_load_without_the_solvers():
     loaded = _python("import sys, ropekit, ropekit.cli, ropekit.batch, ropekit.bake, ropekit.batch.executors; "
+                     "ropekit.cli._parser(); "
                      "print([m for m in ('numba', 'scipy', 'pxr', 'distributed') if m in sys.modules])")
     assert loaded.strip() == "[]"
 
