@@ -124,8 +124,9 @@ def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, w
     for j in range(12):
         qp[j] = qe[POSITION[j]]
     f[:] = 0.0
-    kpp[:, :] = 0.0
-    kpr[:, :] = 0.0
+    if with_tangent:
+        kpp[:, :] = 0.0
+        kpr[:, :] = 0.0
     k66 = k613 = k1313 = 0.0
     en = 0.0
     for iq in range(n_q):
