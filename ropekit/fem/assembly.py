@@ -42,10 +42,14 @@ class Assembler:
         self._last = (None, None, 0.0)
         self._tangents = None  # (E, Q, 3): unit tangents at the last mixed iterate
         self._iterating = False  # whether they belong to the current Newton solve
+        self._mixed = False  # whether the last tangent was a mixed iterate's, not the exact one
 
-    def begin_newton(self) -> None:
-        """Start a Newton solve: its first mixed tangent is the exact one."""
+    def begin_newton(self) -> bool:
+        """Start a Newton solve (or start it over): its next mixed tangent is the exact one.
+        Whether the last tangent was not exact, so that an iterate's tangent evaluated again
+        would differ."""
         self._iterating = False
+        return self._mixed
 
     def _evaluate(self, q, chart, fe, ke, tangent, mixed=False):
         m = self.mesh
@@ -56,6 +60,8 @@ class Assembler:
                 self._tangents = np.zeros(m.quadrature_weights.shape + (3,))
             mode = 2 if self._iterating else 1
             self._iterating = True
+        if tangent:
+            self._mixed = mode == 2
         energy = element_forces(m.G, m.quadrature_weights, m.kq, self.natural, chart.arrays, m.stiffness,
                                 m.element_dofs, q, fe, ke, tangent, mode, self._tangents)
         self._last = (np.array(q, dtype=float), chart, energy)

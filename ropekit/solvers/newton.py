@@ -106,9 +106,10 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     never be met. `step_limit(q, dq)` (contact) gives a collision-free fraction of a step;
     every step is cut to it before the line search. `arrived()` (moving colliders, which travel
     with the steps) must hold before Newton may stop. `rates`: see CONFIDENT. `restart()` makes
-    the next tangent exact where a mixed one is asked for (Assembler.begin_newton): Newton calls
-    it, and evaluates that iterate's tangent again, when an iterate after the first has a
-    residual above the first one's (the first may legitimately spike, see line_search).
+    the next tangent exact where a mixed one is asked for and tells whether the last one was
+    mixed (Assembler.begin_newton): Newton calls it when an iterate after the first has a
+    residual above the first one's (the first may legitimately spike, see line_search), and
+    then evaluates that iterate's tangent again.
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -131,16 +132,15 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         history.append(norm)
         if it >= 3 and norm > DIVERGENCE_LIMIT * history[0]:
             break  # diverging: fail now so the caller can cut its step
-        if restart is not None and len(history) >= 3 and norm > history[0]:
-            restart()  # diverging from a mixed iterate: this one's tangent exact
-            k = None
+        if restart is not None and len(history) >= 3 and norm > history[0] and restart():
+            k = None  # diverging from a mixed iterate: this one's tangent exact
         there = arrived is None or arrived()
         target = max(settings.residual_tolerance * scale, floor)
         if there and norm <= target:
             return _converged(q, history, r, rates)
         if it == settings.max_iterations:
             break
-        if k is None:  # evaluated without its tangent on a prediction of convergence that failed
+        if k is None:  # evaluated without its tangent (a prediction of convergence that failed) or restarted
             r, k = residual_and_tangent(q)
         try:
             dy = system.solve(k, -rr)

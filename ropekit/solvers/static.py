@@ -84,10 +84,10 @@ class StaticProblem:
             r += self.contact.force_and_stiffness(q, tangent=False)[0]
         return r
 
-    def begin_newton(self) -> None:
-        """Start a Newton solve (Assembler.begin_newton)."""
-        self.assembler.begin_newton()
-        self._laying[1].begin_newton()
+    def begin_newton(self) -> bool:
+        """Start a Newton solve (Assembler.begin_newton); whether a last tangent was not exact."""
+        mixed = self.assembler.begin_newton()
+        return self._laying[1].begin_newton() or mixed
 
     def residual_and_tangent(self, q: np.ndarray, lam: float, chart: Chart | None = None, mixed: bool = False):
         """Residual (ndof,) and tangent (a BlockMatrix: element blocks plus the moment loads'

@@ -12,7 +12,7 @@ import sys
 import pytest
 
 import ropekit
-from ropekit.batch.executors import SINGLE_THREAD
+from ropekit.batch.executors import SERVER_MARK, SINGLE_THREAD
 
 
 def _python(code: str, **env: str) -> str:
@@ -60,7 +60,7 @@ def test_the_fork_server_warms_up_only_where_it_stays_single_threaded(env, warme
 
 # an exit handler registered before the fork server's modules: it runs at a normal exit only
 EXIT = ("import atexit, os, sys; atexit.register(lambda: print('torn down', flush=True)); "
-        "import ropekit.batch.warm; print(os.environ.get('ROPEKIT_FORK_SERVER'), flush=True)")
+        f"import ropekit.batch.warm; print(os.environ.get({SERVER_MARK!r}), flush=True)")
 
 
 @pytest.mark.parametrize("server", [True, False], ids=["the fork server", "elsewhere"])
@@ -69,6 +69,5 @@ def test_the_fork_server_leaves_without_the_interpreter_teardown(server):
     its parent is done (a reader of the command's pipes no longer waits for its teardown); it
     takes the mark out, so that its workers do not inherit it. Any other process importing the
     module exits normally."""
-    from ropekit.batch.executors import SERVER_MARK
     out = _python(EXIT, **SINGLE_THREAD, **({SERVER_MARK: "1"} if server else {})).splitlines()
     assert out == (["None"] if server else ["None", "torn down"])
