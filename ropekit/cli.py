@@ -10,11 +10,13 @@ written. Errors are one line on stderr, "ropekit: error: ...".
 from __future__ import annotations
 
 import argparse
+import atexit
 import dataclasses
 import os
 import sys
 import time
 from pathlib import Path
+from typing import NoReturn
 
 from . import __version__
 from .bake.options import CURVE_KINDS, STAGE_FORMATS
@@ -311,8 +313,9 @@ def _solve_json(scene, out, command_line: list[str], emit) -> int:
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from .batch import DaskCluster, LocalPool, load_batch, run_batch
-    from .progress import BatchMeter, JsonLines, duration_text
+    # only the executors before the fork server starts: the batch's names import the solvers
+    # (numba and scipy, 0.3 s), which the server imports at the same time on the other core
+    from .batch import DaskCluster, LocalPool
 
     for flag, value in (("--workers", args.workers), ("--dask-local", args.dask_local)):
         if value is not None and value < 1:
@@ -323,6 +326,9 @@ def _batch(args: argparse.Namespace) -> int:
         else LocalPool(args.workers)
     if not args.list:
         executor.start()  # the workers' fork server loads ropekit while this process loads the batch
+    from .batch import load_batch, run_batch
+    from .progress import BatchMeter, JsonLines, duration_text
+
     batch = load_batch(args.batch)
     if args.list:
         for job in batch.jobs:
@@ -443,5 +449,20 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
 
 
+def console() -> NoReturn:
+    """The `ropekit` command: main(), then its exit handlers, then leave without the
+    interpreter's teardown, which spends 0.1 s collecting numba's compiler and every module's
+    objects once a solver has been loaded. Everything ropekit writes is closed (and renamed into
+    place) before main returns; only the standard streams are left to flush."""
+    code = main()
+    atexit._run_exitfuncs()  # multiprocessing's clean-up (its temporary folder) among them
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader that has gone, a stream closed already
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

@@ -199,3 +199,48 @@ def test_an_unreachable_cluster_leaves_nothing_behind(tmp_path):
     with pytest.raises(ExecutorError, match="cannot connect to the Dask scheduler at tcp://127.0.0.1:9"):
         run_batch(batch, tmp_path / "out", executor=DaskCluster(scheduler="tcp://127.0.0.1:9", connect_timeout=1))
     assert not (tmp_path / "out").exists()
+
+
+STARTUP = """
+import json, sys
+from ropekit.batch import executors
+loaded = []
+start = executors.LocalPool.start
+def recording(self):
+    loaded.append([m for m in ("numba", "scipy") if m in sys.modules])
+    return start(self)
+executors.LocalPool.start = recording
+from ropekit.cli import main
+code = main(["batch", "beams.toml", "-o", "out", "-q"])
+print(json.dumps([code, loaded]))
+"""
+
+
+def test_the_command_starts_its_fork_server_before_it_loads_the_solvers(tmp_path):
+    """The server's imports and kernels (0.6 s) are what the first job waits for; loading the
+    batch imports the solvers in this process too, at the same time, on the other core."""
+    beam_batch(tmp_path, "[4]")
+    proc = subprocess.run([sys.executable, "-c", STARTUP], cwd=tmp_path, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    code, loaded = json.loads(proc.stdout.splitlines()[-1])
+    assert code == 0 and loaded[0] == []  # the first start (later ones find the server running)
+
+
+def test_the_command_leaves_without_teardown_but_with_its_output_and_clean_up(tmp_path):
+    """console() skips the interpreter's teardown: its output still arrives whole through a pipe,
+    its exit status is main's, and the exit handlers still run (multiprocessing removes its
+    temporary folder)."""
+    beam_batch(tmp_path)
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temporary)}
+    proc = subprocess.run([sys.executable, "-m", "ropekit", "batch", "beams.toml", "-o", "out", "--json"],
+                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    events = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert [e["event"] for e in events] == ["start"] + ["job"] * 8 + ["end"] and events[-1]["completed"] == 8
+    assert list(temporary.iterdir()) == []
+    bad = subprocess.run([sys.executable, "-m", "ropekit", "batch", "missing.toml"], cwd=tmp_path,
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.startswith("ropekit: error: ")
