@@ -90,6 +90,26 @@ class Assembler:
         _, fe, _ = self.element_blocks(q, tangent=False, chart=chart)
         return self.mesh.scatter(fe)
 
+    def force_change(self, q_old: np.ndarray, chart_old, q_new: np.ndarray, chart_new) -> np.ndarray:
+        """Internal force at q_new in chart_new minus that at q_old in chart_old (ndof,),
+        evaluated on the elements whose unknowns or chart differ and no others: re-anchoring
+        a groom's chart changes a few dozen of its 12,000 elements (DynamicSolver.reanchor)."""
+        m = self.mesh
+        dofs = m.element_dofs
+        changed = (q_old[dofs] != q_new[dofs]).any(axis=1)
+        for a, b in zip(chart_old.arrays, chart_new.arrays):
+            if a is not b:
+                changed |= (a != b).reshape(len(changed), -1).any(axis=1)
+        sub = np.flatnonzero(changed)
+        delta = np.zeros(m.dof_count)
+        for sign, q, chart in ((-1.0, q_old, chart_old), (1.0, q_new, chart_new)):
+            fe = np.zeros((sub.size, 14))
+            element_forces(m.G[sub], m.quadrature_weights[sub], m.kq[sub], self.natural[sub],
+                           tuple(a[sub] for a in chart.arrays), m.stiffness[sub], dofs[sub], q, fe, _NO_TANGENT,
+                           False)
+            np.add.at(delta, dofs[sub], sign * fe)
+        return delta
+
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
         """Sum element blocks (E, 14, 14) into a global CSR matrix of the mesh's pattern."""
         return blocks_to_csr(blocks, self.mesh.element_dofs, self.mesh.dof_count)

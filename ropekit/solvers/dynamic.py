@@ -299,8 +299,14 @@ class DynamicSolver:
         moved = self.anchoring.reanchor(state.chart, state.q, state.v, state.a)
         if moved.elements.size == 0:
             return state, 0
+        # the force changes only in the elements re-anchored and their neighbours (the loads
+        # other than point moments act on positions, which re-expressing leaves as they were);
         # the reaction (used only for the supports' work estimate) is kept as it was
-        return State(moved.q, moved.v, moved.a, state.t, moved.chart, state.reaction), int(moved.elements.size)
+        force = None
+        if state.force is not None and not self.problem.moments:
+            force = state.force + self.assembler.force_change(state.q, state.chart, moved.q, moved.chart)
+        return (State(moved.q, moved.v, moved.a, state.t, moved.chart, state.reaction, force=force),
+                int(moved.elements.size))
 
     def check_energy(self, old: State, new: State, driver_work: float) -> None:
         """Reject a step that creates energy: kinetic + strain + potential of the dead loads

@@ -95,3 +95,29 @@ def test_reexpressed_state_has_the_same_node_frames_and_motion(name):
     print(f"\n{name}: rate differences {coarse[0]:.1e} -> {fine[0]:.1e} (order {rates[0]:.2f}), "
           f"acceleration differences {coarse[1]:.1e} -> {fine[1]:.1e} (order {rates[1]:.2f})")
     assert np.all(rates > 1.8)
+
+
+@pytest.mark.parametrize("name", ["line", "helix", "ring"])
+@pytest.mark.parametrize("moved", ["two elements", "every element"])
+def test_force_change_of_a_reanchoring_is_the_force_evaluated_anew(name, moved):
+    """Assembler.force_change, which evaluates only the elements whose unknowns or chart differ,
+    gives the force of the re-expressed state in its new chart (the dynamics keep a step's
+    force across a re-anchoring this way).
+
+    SOURCE: the full evaluation of both forces.
+    TOLERANCE: 1e-12 of the largest force entry (round-off: the same elements summed in
+    another order)."""
+    model = model_on(name, elements=6)
+    rng = np.random.default_rng(7)
+    q = 0.15 * rng.standard_normal(model.mesh.dof_count)
+    old = model.mesh.reference_chart
+    poles = _scrambled_chart(model, q, seed=8).poles
+    if moved == "two elements":
+        poles = np.where(np.isin(np.arange(len(poles)), [1, 4])[:, None], poles, old.poles)
+    new = Chart(model.mesh, poles)
+    q2, _, _ = Anchoring(model).reexpress(old, new, q, q, q)
+    assembler = Assembler(model.mesh)
+    before, after = assembler.force(q, old), assembler.force(q2, new)
+    updated = before + assembler.force_change(q, old, q2, new)
+    assert np.abs(after - before).max() > 1e-6 * np.abs(after).max()  # the charts' forces differ
+    np.testing.assert_allclose(updated, after, rtol=0, atol=1e-12 * np.abs(after).max())
