@@ -219,6 +219,7 @@ class ConstraintSystem:
         self.blocks = self._blocks(mesh.dof_count)
         self._group(self.blocks)
         self._cache: dict = {}
+        self._svds: list = []  # (matrix, its SVD) of each stack of the last reduction
         self.carrier = self._common_carrier()
 
     def _common_carrier(self) -> Carrier | None:
@@ -374,20 +375,38 @@ class ConstraintSystem:
             c, rhs, dofs = st.matrix, st.values, st.dofs
             dc, drhs = (sp_.matrix - sm.matrix) / (2 * step), (sp_.values - sm.values) / (2 * step)
             ddc, ddrhs = (sp_.matrix - 2 * c + sm.matrix) / step**2, (sp_.values - 2 * rhs + sm.values) / step**2
-            pinv = np.linalg.pinv(c, rcond=1e-10)  # (m, k, r)
+            pinv = self._pseudo_inverse(c)  # (m, k, r)
             qs, vs = q[dofs], v[dofs]
             vs = vs + _apply(pinv, drhs - _apply(dc, qs) - _apply(c, vs))
             a[dofs] += _apply(pinv, ddrhs - _apply(ddc, qs) - 2.0 * _apply(dc, vs) - _apply(c, a[dofs]))
             v[dofs] = vs
         return v, a
 
+    def _pseudo_inverse(self, c: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+        """Pseudo-inverses (m, k, r) of the stack of matrices c (m, r, k), singular values
+        below rcond times each one's largest taken as zero (numpy's pinv), from the SVD that
+        the last reduction made of the same matrices where there is one: a step reduces its
+        constraints at its end time and then makes its rates consistent there (1,000 riding
+        clamps: 5 ms a step for the SVD)."""
+        for matrix, (u, sv, vt) in self._svds:
+            if matrix.shape == c.shape and np.array_equal(matrix, c):
+                break
+        else:
+            return np.linalg.pinv(c, rcond=rcond)
+        kept = sv > rcond * sv.max(axis=1, initial=0.0, keepdims=True)
+        inverse = np.divide(1.0, sv, out=np.zeros_like(sv), where=kept)
+        r = sv.shape[1]  # min(rows, columns): the singular vectors that pair with sv
+        return np.swapaxes(vt[:, :r], 1, 2) @ (inverse[:, :, None] * np.swapaxes(u[:, :, :r], 1, 2))
+
     def _reduce(self, stacks: list[Stack]) -> Reduction:
         n = self.model.mesh.dof_count
+        self._svds = []
         particular = np.zeros(n)
         constrained = np.zeros(n, dtype=bool)
         anchors, row_parts, value_parts, lengths = [], [], [], []
         for st in stacks:
             u, sv, vt = np.linalg.svd(st.matrix)  # (m, r, r), (m, min(r, k)), (m, k, k)
+            self._svds.append((st.matrix, (u, sv, vt)))
             top = sv[:, :1] if sv.shape[1] else np.zeros((len(sv), 1))
             rank = np.where(top[:, 0] > 0, np.sum(sv > 1e-10 * top, axis=1), 0)
             for rk in np.unique(rank):
