@@ -66,19 +66,45 @@ def _reduce_banded(blocks, dofs, indptr, indices, data, upper, ab):
         _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, False)
 
 
+@njit(cache=True, nogil=True)
+def _reduce_direct(e, blocks, columns, upper, ab):
+    """The upper columns of B_e for an element whose every unknown is a reduced unknown of its
+    own (Z's row a unit entry) or held outright (no entry, column -1): a groom strand's
+    elements past its root. The same sums as _reduce_element's, without Z's indirection."""
+    for a in range(14):
+        ca = columns[e, a]
+        if ca < 0:
+            continue
+        for b in range(14):
+            cb = columns[e, b]
+            if cb >= ca:
+                ab[cb, upper + ca - cb] += blocks[e, a, b]
+
+
+@njit(cache=True, nogil=True)
+def _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+    for i in range(element_ptr[c], element_ptr[c + 1]):
+        e = element_order[i]
+        if direct[e]:
+            _reduce_direct(e, blocks, columns, upper, ab)
+        else:
+            _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, True)
+
+
 @njit(cache=True, parallel=True)
-def _reduce_chains_parallel(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
-    """The upper columns of Z^T (sum of blocks) Z (_reduce_element), the chains in parallel: a
-    chain's elements touch only its own columns."""
+def _reduce_chains_parallel(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns,
+                            ab):
+    """The upper columns of Z^T (sum of blocks) Z (_reduce_element, or _reduce_direct for the
+    `direct` elements, (E,), with their unknowns' reduced `columns` (E, 14)), the chains in
+    parallel: a chain's elements touch only its own columns."""
     for c in prange(element_ptr.size - 1):
-        for i in range(element_ptr[c], element_ptr[c + 1]):
-            _reduce_element(element_order[i], blocks, dofs, indptr, indices, data, upper, ab, True)
+        _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
 
 
 @njit(cache=True)
-def _reduce_chains_serial(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, ab):
-    for i in range(element_order.size):
-        _reduce_element(element_order[i], blocks, dofs, indptr, indices, data, upper, ab, True)
+def _reduce_chains_serial(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+    for c in range(element_ptr.size - 1):
+        _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
 
 
 @njit(cache=True)
@@ -232,6 +258,21 @@ class BlockMatrix:
         return out + self.extra.tocsr() if self.extra is not None else out
 
 
+def _direct_columns(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+                    element_dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which elements (E,) have every unknown either a reduced unknown of its own (Z's row a
+    single unit entry) or held outright (an empty row), and each element unknown's reduced
+    column (E, 14), -1 where there is none (_reduce_direct)."""
+    counts = np.diff(indptr)
+    single = np.flatnonzero(counts == 1)
+    unit = single[data[indptr[single]] == 1.0]
+    column = np.full(len(counts), -1, dtype=np.int64)
+    column[unit] = indices[indptr[unit]]
+    plain = counts == 0
+    plain[unit] = True
+    return plain[element_dofs].all(axis=1), column[element_dofs]
+
+
 MAX_BANDWIDTH = 96
 """Above this half-bandwidth of a reduced matrix the solvers use a general sparse LU."""
 
@@ -245,6 +286,7 @@ class ReducedOperator:
         z.sort_indices()
         self.indptr, self.indices, self.data = z.indptr, z.indices, z.data
         self.n, self.m = z.shape
+        self._element_dofs = element_dofs
         self._columns = element_columns(element_dofs, self.indptr, self.indices)
         self.identity = bool(self.n == self.m and np.array_equal(self.indptr, np.arange(self.n + 1))
                              and np.array_equal(self.indices, np.arange(self.n)) and np.all(self.data == 1.0))
@@ -284,6 +326,11 @@ class ReducedOperator:
         return bool(np.all(hi[r] - lo[c] <= self.upper) and np.all(lo[r] - hi[c] >= -self.lower))
 
     @cached_property
+    def _direct(self) -> tuple[np.ndarray, np.ndarray]:
+        """_direct_columns of this basis and mesh (for reduce_upper)."""
+        return _direct_columns(self.indptr, self.indices, self.data, self._element_dofs)
+
+    @cached_property
     def chains(self):
         """(column_ptr, element_ptr, element_order) of `chains` for this basis and mesh."""
         return chains(*self._columns, self.m)
@@ -294,7 +341,8 @@ class ReducedOperator:
         ab = np.zeros((self.m, self.upper + 1))
         _, element_ptr, order = self.chains
         kernel = _reduce_chains_parallel if len(order) >= PARALLEL_BLOCKS else _reduce_chains_serial
-        kernel(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order, ab)
+        kernel(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order,
+               *self._direct, ab)
         return ab
 
     def reduce_banded(self, matrix: BlockMatrix) -> np.ndarray:

@@ -168,3 +168,23 @@ def test_a_sparse_ldl_of_the_same_pattern_reuses_the_analysis_and_solves_right()
         assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
         solvers.append(_LAST_LDL.solver)
     assert solvers[0] is solvers[1] and solvers[2] is not solvers[1]
+
+
+def test_the_reduction_of_unit_rows_and_of_general_rows_agree_with_the_dense_product():
+    """Z^T K Z in upper columns (ReducedOperator.reduce_upper) for a basis whose first node is
+    held by a riding clamp's null space (a column mixing its 7 unknowns, weights not 1) and whose
+    other unknowns are free: the first element is reduced through Z's rows, the others straight
+    from their blocks (every row a unit entry). Both must give the dense product's entries.
+
+    SOURCE: the dense product. TOLERANCE: 1e-13 of the largest entry (round-off)."""
+    k = _chain_blocks(12, 1.0, seed=4)
+    n = k.shape[0]
+    mix = np.random.default_rng(5).normal(size=7)
+    basis = sp.hstack([sp.csr_matrix((mix, (np.arange(7), np.zeros(7, dtype=int))), shape=(n, 1)),
+                       sp.identity(n, format="csr")[:, 7:]]).tocsr()
+    op = ReducedSystem(basis, k.dofs).operator
+    direct, _ = op._direct
+    assert not direct[0] and direct[1:].all()
+    dense = (basis.T @ k.tocsr() @ basis).toarray()
+    expected = _upper_columns(dense, op.upper)
+    np.testing.assert_allclose(op.reduce_upper(k), expected, rtol=0, atol=1e-13 * np.abs(dense).max())
