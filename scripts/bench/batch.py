@@ -12,8 +12,10 @@ the workers and the cluster; jobs per second; speed-up over the 1-worker pool of
 the sum of the jobs' own wall times from index.json, last round) and a summary with the issue's
 goals: at least 1.8x on 2 workers, and a Dask overhead (Dask's wall time minus the 2-worker
 pool's) under 1 s per batch, both for the cluster the command starts and for a batch on the
-running one, with each round's figures beside the medians. Every run's result.npz files are
-compared byte for byte with the 1-worker pool's.
+running one, with each round's figures beside the medians, and the speed-up of the fastest
+rounds (the 1-worker pool's fastest wall over the 2-worker pool's), which a disturbance of the
+machine inflates least. Every run's result.npz files are compared byte for byte with the
+1-worker pool's.
 
     python scripts/bench/batch.py [--jobs 32] [--duration 1.0] [--rounds 3]
 """
@@ -136,6 +138,8 @@ def main() -> None:
         "jobs": args.jobs, "simulated_seconds_per_job": args.duration, "rounds": args.rounds,
         "speedup_pool_2": speedup, "goal_speedup": GOAL_SPEEDUP, "speedup_met": speedup >= GOAL_SPEEDUP,
         "speedup_pool_2_each_round": [round(a / b, 3) for a, b in zip(walls["pool_1"], walls["pool_2"])],
+        # the fastest round of each: what a disturbance of this machine slows least (not the goal's figure)
+        "speedup_pool_2_best_rounds": round(min(walls["pool_1"]) / min(walls["pool_2"]), 3),
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
         "dask_overhead_each_round": [round(a - b, 3) for a, b in zip(walls["dask_2"], walls["pool_2"])],
