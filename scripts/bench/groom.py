@@ -1,14 +1,16 @@
 """Groom benchmark: N keratin strands x 12 elements (10 cm, 100 micrometres, slightly curly) on a
 head turning about its vertical axis, under gravity, at 24 frames per second, generalized-alpha
 with fixed steps of 1/240 s (10 per frame; --dt for others, and
-scripts/validation/groom_time_steps.py for what the step costs in accuracy).
+scripts/validation/groom_time_steps.py for what the step costs in accuracy) and Newton's default
+residual tolerance (--tolerance for others, and scripts/validation/groom_tolerances.py for what
+a looser one costs).
 
 Prints one JSON object per strand count: wall time, steps, Newton iterations, strands x steps
 per second, and the cost per strand-step; then a summary with the growth of the cost from the
 smallest to the largest count (1.0 is linear) and the issue's goal (1,000 strands for 2 s in
 under 60 s on 2 cores), extrapolated linearly from the largest count run.
 
-    python scripts/bench/groom.py [--strands 10 30 100] [--duration 0.25] [--dt 0.004166667]
+    python scripts/bench/groom.py [--strands 10 30 100] [--duration 0.25] [--dt 0.004166667] [--tolerance 1e-3]
 
 The issue's own counts (100, 1,000, 10,000 strands for 2 s) take far longer than a benchmark
 run should today; the defaults measure the trend on a shorter run.
@@ -32,7 +34,13 @@ GOAL_SECONDS, GOAL_STRANDS, GOAL_DURATION = 60.0, 1000, 2.0
 DT = 1 / 240
 
 
-def groom_scene(strands: int, duration: float, dt: float = DT):
+def groom_scene(strands: int, duration: float, dt: float = DT, tolerance: float | None = None):
+    """The benchmark's scene; `tolerance`: Newton's relative residual tolerance (default: the
+    solver's, 1e-7; scripts/validation/groom_tolerances.py measures what looser ones cost)."""
+    analysis = {"kind": "dynamic", "duration": duration, "fps": 24, "integrator": "generalized_alpha",
+                "rho_inf": 0.5, "adaptive": False, "dt": dt}
+    if tolerance is not None:
+        analysis["tolerance"] = tolerance
     return scene_from_dict({
         "scene": {"name": "groom_bench", "gravity": [0, 0, -9.81]},
         "grooms": {"hair": {
@@ -43,8 +51,7 @@ def groom_scene(strands: int, duration: float, dt: float = DT):
             "motion": {"kind": "spin", "axis": [0, 0, 1], "times": [0, 0.5, 1.0, 2.0], "omega": [0, 3, 0, 0]},
         }},
         "damping": {"alpha": 4.0},
-        "analysis": {"kind": "dynamic", "duration": duration, "fps": 24, "integrator": "generalized_alpha",
-                     "rho_inf": 0.5, "adaptive": False, "dt": dt},
+        "analysis": analysis,
         "output": {"mcap": False},
     })
 
@@ -54,15 +61,18 @@ def main() -> None:
     parser.add_argument("--strands", type=int, nargs="+", default=[10, 30, 100])
     parser.add_argument("--duration", type=float, default=0.25, help="simulated seconds")
     parser.add_argument("--dt", type=float, default=DT, help="the fixed time step [s]")
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="Newton's relative residual tolerance (default: the solver's, 1e-7)")
     args = parser.parse_args()
     rows = []
     for n in args.strands:
-        scene = groom_scene(n, args.duration, args.dt)
+        scene = groom_scene(n, args.duration, args.dt, args.tolerance)
         start = time.perf_counter()
         result = solve_dynamic(scene.model, scene.analysis.settings)
         wall = time.perf_counter() - start
         steps = len(result.steps)
         row = {"strands": n, "elements": 12 * n, "simulated_seconds": args.duration, "dt": args.dt,
+               "tolerance": scene.analysis.settings.residual_tolerance,
                "wall_seconds": round(wall, 3),
                "steps": steps, "iterations": int(sum(s["iterations"] for s in result.steps)),
                "strand_steps_per_second": round(n * steps / wall, 1),

@@ -1,0 +1,83 @@
+"""Validation: what Newton's residual tolerance costs the groom benchmark's strands in accuracy.
+
+Runs the groom of scripts/bench/groom.py (curly keratin strands, 12 elements, on a head that
+turns and stops, under gravity, generalized-alpha with rho_inf = 0.5, fixed steps of 1/240 s)
+with relative residual tolerances from the solver's default, 1e-7, to 1e-2, and compares every
+node's position at every frame with two runs at the default tolerance: one with steps of
+1/960 s (the time-step error, as in groom_time_steps.py) and one with the same steps of 1/240 s
+(Newton's error alone). Prints one JSON object per tolerance (largest and rms errors, Newton
+iterations, failed steps, wall time) and writes them to docs/validation/groom_tolerances.json.
+
+    python scripts/validation/groom_tolerances.py [--strands 30] [--duration 2.0]
+
+A tolerance pays where it saves iterations without moving the nodes by a noticeable share of
+the time step's own error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts" / "bench"))
+
+from groom import DT, groom_scene  # noqa: E402
+
+from ropekit.fem.fields import positions  # noqa: E402
+from ropekit.solvers.dynamic import solve_dynamic  # noqa: E402
+
+REFERENCE_DT = 1 / 960
+TOLERANCES = (1e-7, 1e-5, 1e-4, 1e-3, 1e-2)
+
+
+def node_paths(strands: int, duration: float, dt: float, tolerance: float | None):
+    """Node positions (frames, nodes, 3) [m] of a run, its Newton iterations, failed steps and
+    wall time [s]."""
+    scene = groom_scene(strands, duration, dt, tolerance)
+    start = time.perf_counter()
+    result = solve_dynamic(scene.model, scene.analysis.settings)
+    wall = time.perf_counter() - start
+    if result.status != "completed":
+        raise RuntimeError(f"the run with tolerance {tolerance} did not complete: {result.status}")
+    paths = np.stack([positions(scene.model.mesh.nodes, q) for q in result.q])
+    return paths, int(sum(s["iterations"] for s in result.steps)), int(result.failed_steps), wall
+
+
+def _errors(paths: np.ndarray, against: np.ndarray) -> tuple[float, float]:
+    error = np.linalg.norm(paths - against, axis=2)
+    return float(error.max()), float(np.sqrt(np.mean(error**2)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--strands", type=int, default=30)
+    parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "validation" / "groom_tolerances.json")
+    args = parser.parse_args()
+    reference = node_paths(args.strands, args.duration, REFERENCE_DT, None)[0]
+    rows = []
+    for tolerance in TOLERANCES:
+        paths, iterations, failed, wall = node_paths(args.strands, args.duration, DT, tolerance)
+        if not rows:
+            default = paths
+        max_time, rms_time = _errors(paths, reference)
+        max_newton, rms_newton = _errors(paths, default)
+        rows.append({"tolerance": tolerance, "max_error_m": max_time, "rms_error_m": rms_time,
+                     "max_change_from_default_m": max_newton, "rms_change_from_default_m": rms_newton,
+                     "newton_iterations": iterations, "failed_steps": failed, "wall_seconds": round(wall, 2)})
+        print(json.dumps(rows[-1]), flush=True)
+    summary = {"strands": args.strands, "simulated_seconds": args.duration, "dt": "1/240",
+               "reference_dt": "1/960", "rows": rows}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(summary, indent=2) + "\n")
+    print(json.dumps({"summary": True, "written": str(args.out)}))
+
+
+if __name__ == "__main__":
+    main()
