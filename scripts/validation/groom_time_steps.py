@@ -35,16 +35,24 @@ REFERENCE_STEPS_PER_SECOND = 960
 STEPS_PER_SECOND = (60, 120, 240, 480)
 
 
-def node_paths(strands: int, duration: float, steps_per_second: int) -> tuple[np.ndarray, int, int]:
-    """Node positions (frames, nodes, 3) [m] of a run with fixed steps, its Newton iterations
-    and its failed steps."""
-    scene = groom_scene(strands, duration, 1.0 / steps_per_second)
+def node_paths(strands: int, duration: float, steps_per_second: int,
+               tolerance: float | None = None) -> tuple[np.ndarray, int, int]:
+    """Node positions (frames, nodes, 3) [m] of a run with fixed steps (and Newton's relative
+    residual `tolerance`, default the solver's), its Newton iterations and its failed steps."""
+    scene = groom_scene(strands, duration, 1.0 / steps_per_second, tolerance)
     result = solve_dynamic(scene.model, scene.analysis.settings)
     if result.status != "completed":
-        raise RuntimeError(f"the run with steps of 1/{steps_per_second} s did not complete: {result.status}")
+        setting = "" if tolerance is None else f" and tolerance {tolerance}"
+        raise RuntimeError(f"the run with steps of 1/{steps_per_second} s{setting} did not complete: {result.status}")
     nodes = scene.model.mesh.nodes
     paths = np.stack([positions(nodes, q) for q in result.q])
     return paths, int(sum(s["iterations"] for s in result.steps)), int(result.failed_steps)
+
+
+def node_errors(paths: np.ndarray, against: np.ndarray) -> tuple[float, float]:
+    """Largest and rms distance [m] between the nodes of two runs' frames."""
+    error = np.linalg.norm(paths - against, axis=2)
+    return float(error.max()), float(np.sqrt(np.mean(error**2)))
 
 
 def main() -> None:
@@ -58,10 +66,9 @@ def main() -> None:
     rows = []
     for rate in STEPS_PER_SECOND:
         paths, iterations, failed = node_paths(args.strands, args.duration, rate)
-        error = np.linalg.norm(paths - reference, axis=2)
-        rows.append({"dt": f"1/{rate}", "steps_per_frame": rate / 24, "max_error_m": float(error.max()),
-                     "rms_error_m": float(np.sqrt(np.mean(error**2))), "newton_iterations": iterations,
-                     "failed_steps": failed})
+        largest, rms = node_errors(paths, reference)
+        rows.append({"dt": f"1/{rate}", "steps_per_frame": rate / 24, "max_error_m": largest,
+                     "rms_error_m": rms, "newton_iterations": iterations, "failed_steps": failed})
     for coarse, fine in zip(rows, rows[1:]):
         fine["order_from_previous"] = round(math.log2(coarse["rms_error_m"] / fine["rms_error_m"]), 2)
     summary = {"strands": args.strands, "simulated_seconds": args.duration,

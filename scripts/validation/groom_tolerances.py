@@ -22,36 +22,15 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "scripts" / "bench"))
+sys.path.insert(0, str(ROOT / "scripts" / "validation"))
 
-from groom import DT, groom_scene  # noqa: E402
+from groom_time_steps import REFERENCE_STEPS_PER_SECOND, node_errors, node_paths  # noqa: E402
 
-from ropekit.fem.fields import positions  # noqa: E402
-from ropekit.solvers.dynamic import solve_dynamic  # noqa: E402
+from groom import DT  # noqa: E402  (on the path that groom_time_steps adds)
 
-REFERENCE_DT = 1 / 960
+STEPS_PER_SECOND = round(1.0 / DT)  # the benchmark's step
 TOLERANCES = (1e-7, 1e-5, 1e-4, 1e-3, 1e-2)
-
-
-def node_paths(strands: int, duration: float, dt: float, tolerance: float | None):
-    """Node positions (frames, nodes, 3) [m] of a run, its Newton iterations, failed steps and
-    wall time [s]."""
-    scene = groom_scene(strands, duration, dt, tolerance)
-    start = time.perf_counter()
-    result = solve_dynamic(scene.model, scene.analysis.settings)
-    wall = time.perf_counter() - start
-    if result.status != "completed":
-        raise RuntimeError(f"the run with tolerance {tolerance} did not complete: {result.status}")
-    paths = np.stack([positions(scene.model.mesh.nodes, q) for q in result.q])
-    return paths, int(sum(s["iterations"] for s in result.steps)), int(result.failed_steps), wall
-
-
-def _errors(paths: np.ndarray, against: np.ndarray) -> tuple[float, float]:
-    error = np.linalg.norm(paths - against, axis=2)
-    return float(error.max()), float(np.sqrt(np.mean(error**2)))
 
 
 def main() -> None:
@@ -60,20 +39,22 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "validation" / "groom_tolerances.json")
     args = parser.parse_args()
-    reference = node_paths(args.strands, args.duration, REFERENCE_DT, None)[0]
+    reference = node_paths(args.strands, args.duration, REFERENCE_STEPS_PER_SECOND)[0]
     rows = []
     for tolerance in TOLERANCES:
-        paths, iterations, failed, wall = node_paths(args.strands, args.duration, DT, tolerance)
+        start = time.perf_counter()
+        paths, iterations, failed = node_paths(args.strands, args.duration, STEPS_PER_SECOND, tolerance)
+        wall = time.perf_counter() - start
         if not rows:
             default = paths
-        max_time, rms_time = _errors(paths, reference)
-        max_newton, rms_newton = _errors(paths, default)
+        max_time, rms_time = node_errors(paths, reference)
+        max_newton, rms_newton = node_errors(paths, default)
         rows.append({"tolerance": tolerance, "max_error_m": max_time, "rms_error_m": rms_time,
                      "max_change_from_default_m": max_newton, "rms_change_from_default_m": rms_newton,
                      "newton_iterations": iterations, "failed_steps": failed, "wall_seconds": round(wall, 2)})
         print(json.dumps(rows[-1]), flush=True)
-    summary = {"strands": args.strands, "simulated_seconds": args.duration, "dt": "1/240",
-               "reference_dt": "1/960", "rows": rows}
+    summary = {"strands": args.strands, "simulated_seconds": args.duration, "dt": f"1/{STEPS_PER_SECOND}",
+               "reference_dt": f"1/{REFERENCE_STEPS_PER_SECOND}", "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps({"summary": True, "written": str(args.out)}))
