@@ -19,9 +19,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from . import __version__
-from .bake.options import CURVE_KINDS, STAGE_FORMATS
-from .bake.skin import JOINT_PLACEMENTS
-from .bake.space import UP_AXES
+from .bake.choices import CURVE_KINDS, JOINT_PLACEMENTS, STAGE_FORMATS, UP_AXES
 from .errors import BakeError, ConvergenceError, ModelError, RopekitError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2

@@ -27,7 +27,8 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .bake.options import STAGE_FORMATS, BakeOptions
+from .bake.choices import STAGE_FORMATS
+from .bake.options import BakeOptions
 from .bake.rods import BakedRod
 from .bake.sampling import bezier_points
 from .bake.skin import continuous, joint_scales, matrices, quaternions

@@ -7,11 +7,9 @@ import numbers
 from dataclasses import dataclass, fields, replace
 
 from ..errors import BakeError
-from .skin import JOINT_PLACEMENTS
-from .space import UP_AXES, Space
+from .choices import CURVE_KINDS, JOINT_PLACEMENTS, STAGE_FORMATS, UP_AXES
+from .space import Space
 
-STAGE_FORMATS = ("usdc", "usda", "usdz")
-CURVE_KINDS = ("bezier", "linear", "none")
 STATIC_FPS = 24.0
 """Time codes per second of a static run's load steps (one load step per time code)."""
 

@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import BakeError
+from .choices import JOINT_PLACEMENTS
 
-JOINT_PLACEMENTS = ("samples", "nodes")
 ROOT = "root"
 
 

@@ -20,9 +20,8 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from ..bake.options import CURVE_KINDS, STAGE_FORMATS, BakeOptions
-from ..bake.skin import JOINT_PLACEMENTS
-from ..bake.space import UP_AXES
+from ..bake.choices import CURVE_KINDS, JOINT_PLACEMENTS, STAGE_FORMATS, UP_AXES
+from ..bake.options import BakeOptions
 from ..fem.chart import CHARTS
 from ..model.model import DOF_NAMES
 from ..preview.options import FIELDS, MODES, MOVIE_FORMATS, PreviewOptions

@@ -1,6 +1,6 @@
-"""Start-up: the package and the command line load without the solvers (ropekit/lazy.py), and
-the local pool's fork server loads them once and stays single-threaded (ropekit/batch/warm.py),
-so that forking workers from it is safe."""
+"""Start-up: the package and the command line load without the solvers or numpy (ropekit/lazy.py,
+ropekit/bake/choices.py), and the local pool's fork server loads them once and stays
+single-threaded (ropekit/batch/warm.py), so that forking workers from it is safe."""
 
 from __future__ import annotations
 
@@ -22,10 +22,10 @@ def _python(code: str, **env: str) -> str:
     return proc.stdout
 
 
-def test_the_package_and_the_command_line_load_without_the_solvers():
+def test_the_package_and_the_command_line_load_without_the_solvers_or_numpy():
     loaded = _python("import sys, ropekit, ropekit.cli, ropekit.batch, ropekit.bake, ropekit.batch.executors; "
                      "ropekit.cli._parser(); "
-                     "print([m for m in ('numba', 'scipy', 'pxr', 'distributed') if m in sys.modules])")
+                     "print([m for m in ('numpy', 'numba', 'scipy', 'pxr', 'distributed') if m in sys.modules])")
     assert loaded.strip() == "[]"
 
 
