@@ -13,6 +13,7 @@ from __future__ import annotations
 import pathlib
 
 import sympy as sp
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 OUT = pathlib.Path(__file__).resolve().parents[1] / "ropekit" / "fem" / "_kernels.py"
@@ -88,6 +89,59 @@ def emit(name, args, outputs, doc, returns=None):
     return "\n".join(lines).replace("math.", "")
 
 
+LANES = 16
+"""Points evaluated together by the lane kernels (one per SIMD lane of a few vector registers)."""
+
+
+class LanePrinter(PythonCodePrinter):
+    """Prints powers as products, square roots and reciprocals: a pow call keeps LLVM from
+    vectorizing the loop over lanes."""
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.base, expr.exp
+        if not (exp.is_Rational and exp.q in (1, 2)) or exp == 0:
+            return super()._print_Pow(expr, rational)
+        b = self.parenthesize(base, PRECEDENCE["Pow"])
+        whole = abs(int(exp.p)) // int(exp.q)
+        factors = [b] * whole + ([f"sqrt({self._print(base)})"] if exp.q == 2 else [])
+        product = factors[0] if len(factors) == 1 else f"({'*'.join(factors)})"
+        return product if exp > 0 else f"(1/{product})"
+
+
+def emit_lanes(name, inputs, outputs, doc, returns=None, substitutions=None):
+    """Print a numba function evaluating the output expressions for n <= LANES points at once:
+    input row r of point l at I[r * LANES + l], `inputs` the symbols of the rows in order; output
+    row r at O[r * LANES + l], `outputs` [(row, expression)], and `returns` in the row after
+    the last. The rows' fixed stride lets LLVM vectorize the loop over the points (with strides
+    known only at run time it must check every pair of rows for overlap, and gives up).
+    `substitutions` maps expressions to input symbols (cos phi and sin phi, which the caller
+    computes: a call to them would keep the loop scalar)."""
+    rows = [row for row, _ in outputs]
+    flat = [expr for _, expr in outputs]
+    if returns is not None:
+        rows.append(max(rows) + 1)
+        flat.append(returns)
+    if substitutions:
+        flat = [sp.sympify(e).subs(substitutions) for e in flat]
+    used = set().union(*(sp.sympify(e).free_symbols for e in flat))
+    repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    printer = LanePrinter({"standard": "python3"})
+    lines = [
+        "@njit(cache=True, nogil=True, error_model=\"numpy\")",
+        f"def {name}(I, O, n):",
+        f'    """{doc}"""',
+        "    for l in range(n):",
+    ]
+    for r, symbol in enumerate(inputs):
+        if symbol in used:
+            lines.append(f"        {symbol} = I[{r * LANES} + l]")
+    for sym, expr in repl:
+        lines.append(f"        {sym} = {printer.doprint(expr)}")
+    for row, expr in zip(rows, reduced):
+        lines.append(f"        O[{row * LANES} + l] = {printer.doprint(expr)}")
+    return "\n".join(lines).replace("math.", "")
+
+
 def main() -> None:
     zs = sp.symbols("z0:8", real=True)
     ks = sp.symbols("k0:3", real=True)
@@ -127,30 +181,29 @@ def main() -> None:
     # tangent, or the force of the linearized strain for Newton's mixed iterates (element.py)
     tension = sp.Symbol("tension", real=True)
     weight = [tension] + [stiff[i] * res[i] for i in range(1, 4)]
-    hess = [(f"{j}, {m}", sum(stiff[i] * jac[i][j] * jac[i][m] + weight[i] * sp.diff(jac[i][j], zs[m])
-                               for i in range(4)))
-            for j in range(8) for m in range(j, 8)]
-    energy_unpack = "\n".join(unpack + ["    n0, n1, n2 = kn[0], kn[1], kn[2]",
-                                         "    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]"]) + "\n"
+    hess = {(j, m): sum(stiff[i] * jac[i][j] * jac[i][m] + weight[i] * sp.diff(jac[i][j], zs[m]) for i in range(4))
+            for j in range(8) for m in range(j, 8)}
     grad_out = [(j, grad[j]) for j in range(8)]
-    energy_src = emit(
-        "energy_jet",
-        ["z", "k", "kn", "p", "s", "tension", "grad", "hess"],
-        [("grad", grad_out), ("hess", hess)],
-        "Energy density psi [J/m] (Eq. 13) at a point of reference curvatures k and natural "
-        "curvatures kn [1/m], stiffnesses s = (EA, GJ, EI2, EI3); writes dpsi/dz (8,) and the "
-        "upper triangle of d2psi/dz2 (8, 8), z = (a, a', phi, phi'), with `tension` [N] in place "
-        "of EA e where it weights the Hessian of e (the exact Hessian for tension = EA e). "
-        "Eq. 3, 5-6, 13.",
-        returns=psi,
-    ).replace('"""\n', '"""\n' + energy_unpack, 1)
-    energy_grad_src = emit(
-        "energy_grad",
-        ["z", "k", "kn", "p", "s", "grad"],
-        [("grad", grad_out)],
-        "energy_jet without the Hessian: psi [J/m], and dpsi/dz (8,) written into grad.",
-        returns=psi,
-    ).replace('"""\n', '"""\n' + energy_unpack, 1)
+
+    # Evaluated for LANES points at once (element.py's kernel): rows of I are z, k, kn, p, s,
+    # tension, cos(phi), sin(phi); rows of O the gradient, the Hessian (both triangles, row
+    # 8 + 8 j + m) and the energy
+    cos_phi, sin_phi = sp.symbols("c6 s6", real=True)
+    lane_inputs = [*zs, *ks, *ns, *ps, *stiff, tension, cos_phi, sin_phi]
+    trig = {sp.cos(zs[6]): cos_phi, sp.sin(zs[6]): sin_phi}
+    lane_hess = [(8 + 8 * j + m, hess[(min(j, m), max(j, m))]) for j in range(8) for m in range(8)]
+    energy_lanes_src = emit_lanes(
+        "energy_jet_lanes", lane_inputs, grad_out + lane_hess,
+        "Energy density psi [J/m] (Eq. 13) at n <= LANES points of reference curvatures k and "
+        "natural curvatures kn [1/m], stiffnesses s = (EA, GJ, EI2, EI3), with dpsi/dz (8,) and "
+        "d2psi/dz2 (8, 8, both triangles), z = (a, a', phi, phi'), and `tension` [N] in place of "
+        "EA e where it weights the Hessian of e (the exact Hessian for tension = EA e); rows of I "
+        "and O as emit_lanes in scripts/generate_kernels.py lays them out. Eq. 3, 5-6, 13.",
+        returns=psi, substitutions=trig)
+    grad_lanes_src = emit_lanes(
+        "energy_grad_lanes", lane_inputs, grad_out,
+        "energy_jet_lanes without the Hessian: psi (row 8 of O) and dpsi/dz (rows 0-7).",
+        returns=psi, substitutions=trig)
 
     # Generalized nodal forces of a point moment (dead: fixed global axis; follower: fixed
     # section components) conjugate to the node's (a1, a2, a3, phi), and their derivatives.
@@ -202,9 +255,11 @@ def main() -> None:
         "Closed-form energy and strain jets of the paper's beam (Eq. 3, 5-6, 13) and point-moment\n"
         'load jets, differentiated symbolically and compiled by numba."""\n\n'
         "from math import cos, sin, sqrt\n\n"
-        "from numba import njit\n\n\n"
+        "from numba import njit\n\n"
+        f"LANES = {LANES}\n"
+        '"""Points evaluated together by the lane kernels (energy_jet_lanes, energy_grad_lanes)."""\n\n\n'
     )
-    OUT.write_text(header + energy_src + "\n\n\n" + energy_grad_src + "\n\n\n" + grad_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
+    OUT.write_text(header + energy_lanes_src + "\n\n\n" + grad_lanes_src + "\n\n\n" + grad_src + "\n\n\n" + outs["dead"] + "\n\n\n" + outs["follower"] + "\n\n\n"
                    + roll_src + "\n")
     print(f"wrote {OUT} ({len(OUT.read_text().splitlines())} lines)")
 

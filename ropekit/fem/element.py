@@ -1,7 +1,7 @@
 """The paper's element: strain energy, internal force and exact tangent (Eq. 13-23).
 
 At each quadrature point z = G q_e + g0 (8 numbers, linear in the element's 14 unknowns), the
-energy density and its derivatives come in closed form from `_kernels` (energy_jet), with
+energy density and its derivatives come in closed form from `_kernels` (energy_jet_lanes), with
 
     psi = 1/2 (EA e^2 + GJ (rho1 - k1)^2 + EI2 (rho2 - k2)^2 + EI3 (rho3 - k3)^2)     (Eq. 13)
     f_e = sum_q w_q l G^T dpsi/dz,    K_e = sum_q w_q l G^T d2psi/dz2 G.
@@ -20,20 +20,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import energy_grad, energy_jet, roll_rate_jet, strain_grad
+from ._kernels import LANES, energy_grad_lanes, energy_jet_lanes, roll_rate_jet, strain_grad
 
 
 POSITION = np.array([0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12])
 """The element unknowns that a and a' depend on (u, v, w and their slopes at both nodes); the
 other two, phi at each node, enter only phi and phi' (shape.point_operator)."""
-
-
-@njit(cache=True, nogil=True)
-def _scratch():
-    """Work arrays of one element evaluation, allocated once per thread of work."""
-    return (np.empty(14), np.empty(12), np.empty(8), np.empty(8), np.empty((8, 8)), np.empty((6, 12)),
-            np.empty((8, 12)), np.empty(14), np.empty((14, 14)), np.empty((12, 12)), np.empty((12, 2)),
-            np.empty(14), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -83,7 +75,7 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _tension(z, ea, mixed, kept):
-    """The axial force [N] that weights the Hessian of e at a point (see _element's `mixed`);
+    """The axial force [N] that weights the Hessian of e at a point (see _batch's `mixed`);
     with mixed, the point's unit tangent is kept in `kept` (3,) for the next iterate."""
     size = np.sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2])
     if mixed == 2:
@@ -97,146 +89,227 @@ def _tension(z, ea, mixed, kept):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents,
-             scratch):
-    """Energy of element e; its force and (optionally) tangent written into fe[e], ke[e].
+def _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent, k13, hd_a):
+    """f, K of phi_end + delta(q_e) from those of phi_end: f + f13 u and
+    K + u K13^T + K13 u^T + K1313 u u^T + f13 A^T hd A with A the end-tangent operator;
+    k13 (14,) and hd_a (3, 14) are scratch."""
+    f13 = f[13]
+    if with_tangent:
+        op = end_tangent[e]
+        for a in range(14):
+            k13[a] = kk[13, a]
+        k1313 = k13[13]
+        for i in range(3):
+            for b in range(14):
+                hd_a[i, b] = hd[i, 0] * op[0, b] + hd[i, 1] * op[1, b] + hd[i, 2] * op[2, b]
+        for a in range(14):
+            o0, o1, o2 = op[0, a], op[1, a], op[2, a]
+            for b in range(14):
+                kk[a, b] += (u[a] * k13[b] + k13[a] * u[b] + k1313 * u[a] * u[b]
+                             + f13 * (o0 * hd_a[0, b] + o1 * hd_a[1, b] + o2 * hd_a[2, b]))
+    for a in range(14):
+        f[a] += f13 * u[a]
+
+
+_INPUTS, _OUTPUTS = 24, 73
+"""Rows of the lane kernels' input (z, k, kn, p, s, tension, cos phi, sin phi) and output
+(gradient, Hessian 8 x 8, energy) buffers (scripts/generate_kernels.py, emit_lanes)."""
+
+
+@njit(cache=True, nogil=True)
+def _work():
+    """Work arrays of one batch of LANES elements, the lanes last."""
+    L = LANES
+    return (np.empty(_INPUTS * L), np.empty(_OUTPUTS * L), np.empty((6, 12, L)), np.empty((4, L)),
+            np.empty((8, 12, L)), np.empty((12, 12, L)), np.empty((12, 2, L)), np.empty((3, L)),
+            np.empty((14, L)), np.empty((14, L)), np.empty(L), np.empty(L))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _batch(e0, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents,
+           energy, degenerate, work, scratch):
+    """Elements e0 to e0 + LANES - 1 (fewer at the end): energies into energy[e], forces and
+    (optionally) tangents into fe[e], ke[e], and degenerate[e] where a point's deformed tangent
+    is parallel to the element's pole or vanishes (1 - T13^2 = 0 in Eq. 4-5: the strains divide
+    by zero there).
 
     G splits into P = G[0:6, POSITION] (a and a' from the positions and slopes) and the 2 x 2
     R = G[6:8, (6, 13)] (phi and phi' from the two rolls), so G^T H G is formed from P^T H P
     (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one.
+    Every work array holds the batch's lanes in its last index, and each loop over them is one
+    vector loop; the gather of a point's G and unknowns and the end conversions go lane by lane.
+    No floating-point contraction: an element's result does not depend on its lane or on the
+    processor (with fused multiply-adds the forces differed from these by 6e-11 of the largest,
+    the round-off of e = |a| - 1 times EA, for 8% less time a tangent).
 
     `mixed` (tangent evaluations only): 0 the exact tangent; 1 also keep each point's unit
     tangent a/|a| in `tangents` (E, Q, 3); 2 weight the Hessian of e by the axial force of the
     strain linearized at the kept tangents, EA (a_kept . a - 1), instead of EA (|a| - 1), and
     keep the new ones (Newton's mixed iterates, MIXED_NEWTON)."""
-    (qe, qp, z, grad, hess, P, T, f, kk, kpp, kpr, u, hd, w_a, dw_a, w_b, dw_b) = scratch
+    inputs, outputs, P, R, T, kpp, kpr, krr, f, qe, w, en = work
+    qe1, z3, u, hd, s33, w_a, dw_a, w_b, dw_b, f1, kk, k13, hd_a = scratch
     poles, end_poles, converts, end_tangent, branches = chart
+    L = LANES
+    n = min(L, weights.shape[0] - e0)
     n_q = weights.shape[1]
-    for j in range(14):
-        qe[j] = q[element_dofs[e, j]]
-    convert = converts[e]
-    if convert:
-        raw = _end_conversion(e, end_tangent, qe, end_poles[e], poles[e], u, hd, T[0:3, 0:3],
-                              w_a, dw_a, w_b, dw_b)
-        qe[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi  # chart.continued
-    else:
-        qe[13] += branches[e]  # constant: a ring's closed-in twist (Rod.twist_turns) or zero
-    for j in range(12):
-        qp[j] = qe[POSITION[j]]
-    f[:] = 0.0
+    f[:, :] = 0.0
+    en[:] = 0.0
     if with_tangent:
-        kpp[:, :] = 0.0
-        kpr[:, :] = 0.0
-    k66 = k613 = k1313 = 0.0
-    en = 0.0
-    for iq in range(n_q):
-        g = G[e, iq]
-        for i in range(6):
-            for j in range(12):
-                P[i, j] = g[i, POSITION[j]]
-        r00, r01, r10, r11 = g[6, 6], g[6, 13], g[7, 6], g[7, 13]
-        for i in range(6):
-            acc = 0.0
-            for j in range(12):
-                acc += P[i, j] * qp[j]
-            z[i] = acc
-        z[0] += 1.0
-        z[6] = r00 * qe[6] + r01 * qe[13]
-        z[7] = r10 * qe[6] + r11 * qe[13]
-        w = weights[e, iq]
-        if with_tangent:
-            tension = _tension(z, stiffness[e, 0], mixed, tangents[e, iq] if mixed else tangents[0, 0])
-            en += w * energy_jet(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], tension, grad, hess)
+        kpp[:, :, :] = 0.0
+        kpr[:, :, :] = 0.0
+        krr[:, :] = 0.0
+    for l in range(n):  # the element unknowns, with the end conversion's roll (element.py)
+        e = e0 + l
+        degenerate[e] = False
+        for j in range(14):
+            qe1[j] = q[element_dofs[e, j]]
+        if converts[e]:
+            raw = _end_conversion(e, end_tangent, qe1, end_poles[e], poles[e], u[l], hd[l], s33, w_a, dw_a,
+                                  w_b, dw_b)
+            qe1[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi
         else:
-            en += w * energy_grad(z, kq[e, iq], kn[e, iq], poles[e], stiffness[e], grad)
-        for j in range(12):
-            acc = 0.0
+            qe1[13] += branches[e]
+        for j in range(14):
+            qe[j, l] = qe1[j]
+    for iq in range(n_q):
+        for l in range(n):  # the point's z = G q_e + g0 and the energy kernel's inputs, lane by lane
+            e = e0 + l
+            g = G[e, iq]
             for i in range(6):
-                acc += P[i, j] * grad[i]
-            f[POSITION[j]] += w * acc
-        f[6] += w * (r00 * grad[6] + r10 * grad[7])
-        f[13] += w * (r01 * grad[6] + r11 * grad[7])
-        if not with_tangent:
-            continue
-        for j in range(8):  # energy_jet writes the upper triangle
-            for m in range(j + 1, 8):
-                hess[m, j] = hess[j, m]
-        for i in range(8):  # T = w H[:, 0:6] P
-            for b in range(12):
                 acc = 0.0
-                for m in range(6):
-                    acc += hess[i, m] * P[m, b]
-                T[i, b] = w * acc
-        for a in range(12):
-            for b in range(a, 12):
+                for j in range(12):
+                    v = g[i, POSITION[j]]
+                    P[i, j, l] = v
+                    acc += v * qe[POSITION[j], l]
+                inputs[i * L + l] = acc
+            inputs[l] += 1.0
+            R[0, l], R[1, l], R[2, l], R[3, l] = g[6, 6], g[6, 13], g[7, 6], g[7, 13]
+            phi = g[6, 6] * qe[6, l] + g[6, 13] * qe[13, l]
+            inputs[6 * L + l] = phi
+            inputs[7 * L + l] = g[7, 6] * qe[6, l] + g[7, 13] * qe[13, l]
+            for c in range(3):
+                inputs[(8 + c) * L + l] = kq[e, iq, c]
+                inputs[(11 + c) * L + l] = kn[e, iq, c]
+                inputs[(14 + c) * L + l] = poles[e, c]
+                z3[c] = inputs[c * L + l]
+            for c in range(4):
+                inputs[(17 + c) * L + l] = stiffness[e, c]
+            a0, a1, a2 = z3[0], z3[1], z3[2]
+            pa = poles[e, 0] * a0 + poles[e, 1] * a1 + poles[e, 2] * a2
+            if a0 * a0 + a1 * a1 + a2 * a2 - pa * pa <= 0.0:
+                degenerate[e] = True
+            if with_tangent:
+                inputs[21 * L + l] = _tension(z3, stiffness[e, 0], mixed, tangents[e, iq] if mixed else tangents[0, 0])
+            inputs[22 * L + l] = np.cos(phi)
+            inputs[23 * L + l] = np.sin(phi)
+            w[l] = weights[e, iq]
+        if with_tangent:
+            energy_jet_lanes(inputs, outputs, n)
+            psi = 72
+        else:
+            energy_grad_lanes(inputs, outputs, n)
+            psi = 8
+        for l in range(n):
+            en[l] += w[l] * outputs[psi * L + l]
+        for j in range(12):  # f += w P^T dpsi/da..., and the rolls' share through R
+            pj = POSITION[j]
+            for l in range(n):
                 acc = 0.0
                 for i in range(6):
-                    acc += P[i, a] * T[i, b]
-                kpp[a, b] += acc
-            # P^T H R, from the rows of T that belong to phi and phi'
-            kpr[a, 0] += r00 * T[6, a] + r10 * T[7, a]
-            kpr[a, 1] += r01 * T[6, a] + r11 * T[7, a]
-        h66, h67, h77 = w * hess[6, 6], w * hess[6, 7], w * hess[7, 7]
-        k66 += r00 * (h66 * r00 + h67 * r10) + r10 * (h67 * r00 + h77 * r10)
-        k613 += r00 * (h66 * r01 + h67 * r11) + r10 * (h67 * r01 + h77 * r11)
-        k1313 += r01 * (h66 * r01 + h67 * r11) + r11 * (h67 * r01 + h77 * r11)
-    if with_tangent:
+                    acc += P[i, j, l] * outputs[i * L + l]
+                f[pj, l] += w[l] * acc
+        for l in range(n):
+            f[6, l] += w[l] * (R[0, l] * outputs[6 * L + l] + R[2, l] * outputs[7 * L + l])
+            f[13, l] += w[l] * (R[1, l] * outputs[6 * L + l] + R[3, l] * outputs[7 * L + l])
+        if not with_tangent:
+            continue
+        for i in range(8):  # T = w H[:, 0:6] P
+            for b in range(12):
+                for l in range(n):
+                    acc = 0.0
+                    for m in range(6):
+                        acc += outputs[(8 + 8 * i + m) * L + l] * P[m, b, l]
+                    T[i, b, l] = w[l] * acc
         for a in range(12):
-            pa = POSITION[a]
             for b in range(a, 12):
-                pb = POSITION[b]
-                kk[pa, pb] = kpp[a, b]
-                kk[pb, pa] = kpp[a, b]
-            kk[pa, 6] = kk[6, pa] = kpr[a, 0]
-            kk[pa, 13] = kk[13, pa] = kpr[a, 1]
-        kk[6, 6], kk[13, 13] = k66, k1313
-        kk[6, 13] = kk[13, 6] = k613
-    if convert:
-        _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent)
-    fe[e] = f
-    if with_tangent:
-        ke[e] = kk
-    return en
+                for l in range(n):
+                    acc = 0.0
+                    for i in range(6):
+                        acc += P[i, a, l] * T[i, b, l]
+                    kpp[a, b, l] += acc
+            for l in range(n):  # P^T H R, from the rows of T that belong to phi and phi'
+                kpr[a, 0, l] += R[0, l] * T[6, a, l] + R[2, l] * T[7, a, l]
+                kpr[a, 1, l] += R[1, l] * T[6, a, l] + R[3, l] * T[7, a, l]
+        for l in range(n):
+            h66, h67, h77 = w[l] * outputs[62 * L + l], w[l] * outputs[63 * L + l], w[l] * outputs[71 * L + l]
+            r00, r01, r10, r11 = R[0, l], R[1, l], R[2, l], R[3, l]
+            krr[0, l] += r00 * (h66 * r00 + h67 * r10) + r10 * (h67 * r00 + h77 * r10)
+            krr[1, l] += r00 * (h66 * r01 + h67 * r11) + r10 * (h67 * r01 + h77 * r11)
+            krr[2, l] += r01 * (h66 * r01 + h67 * r11) + r11 * (h67 * r01 + h77 * r11)
+    for l in range(n):  # each element's force and tangent, through its end conversion
+        e = e0 + l
+        energy[e] = en[l]
+        for j in range(14):
+            f1[j] = f[j, l]
+        if with_tangent:
+            for a in range(12):
+                pa = POSITION[a]
+                for b in range(a, 12):
+                    pb = POSITION[b]
+                    kk[pa, pb] = kpp[a, b, l]
+                    kk[pb, pa] = kpp[a, b, l]
+                kk[pa, 6] = kk[6, pa] = kpr[a, 0, l]
+                kk[pa, 13] = kk[13, pa] = kpr[a, 1, l]
+            kk[6, 6], kk[13, 13] = krr[0, l], krr[2, l]
+            kk[6, 13] = kk[13, 6] = krr[1, l]
+        if converts[e]:
+            _chain_end_conversion(e, end_tangent, f1, kk, u[l], hd[l], with_tangent, k13, hd_a)
+        fe[e] = f1
+        if with_tangent:
+            ke[e] = kk
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _chain_end_conversion(e, end_tangent, f, kk, u, hd, with_tangent):
-    """f, K of phi_end + delta(q_e) from those of phi_end: f + f13 u and
-    K + u K13^T + K13 u^T + K1313 u u^T + f13 A^T hd A with A the end-tangent operator."""
-    f13 = f[13]
-    if with_tangent:
-        k13 = kk[13].copy()
-        k1313 = k13[13]
-        op = end_tangent[e]
-        for a in range(14):
-            for b in range(14):
-                acc = 0.0
-                for i in range(3):
-                    if op[i, a] != 0.0:
-                        for m in range(3):
-                            acc += op[i, a] * hd[i, m] * op[m, b]
-                kk[a, b] += u[a] * k13[b] + k13[a] * u[b] + k1313 * u[a] * u[b] + f13 * acc
-    for a in range(14):
-        f[a] += f13 * u[a]
+@njit(cache=True, nogil=True)
+def _scratch():
+    """Work arrays of one batch's element-by-element steps (the end conversions, the gather of
+    the unknowns, each element's force and tangent)."""
+    L = LANES
+    return (np.empty(14), np.empty(3), np.empty((L, 14)), np.empty((L, 3, 3)), np.empty((3, 3)), np.empty(3),
+            np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(14), np.empty((14, 14)), np.empty(14),
+            np.empty((3, 14)))
 
 
-@njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _elements_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
-    energy = np.zeros(weights.shape[0])
-    for e in prange(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
-                             tangents, _scratch())
-    return energy
+CHUNKS = 64
+"""Parts of a parallel evaluation, each a run of batches that allocates its work arrays once:
+enough for any core count to share out evenly (an allocation per batch, where the threads
+contended for the allocator, made two threads only 1.35 times faster than one)."""
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _elements_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
-    energy = np.zeros(weights.shape[0])
-    scratch = _scratch()
-    for e in range(weights.shape[0]):
-        energy[e] = _element(e, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
-                             tangents, scratch)
-    return energy
+@njit(parallel=True, cache=True, nogil=True)
+def _batches_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
+    E = weights.shape[0]
+    energy = np.zeros(E)
+    degenerate = np.zeros(E, dtype=np.bool_)
+    batches = (E + LANES - 1) // LANES
+    chunks = min(batches, CHUNKS)
+    for c in prange(chunks):
+        work, scratch = _work(), _scratch()
+        for b in range(c * batches // chunks, (c + 1) * batches // chunks):
+            _batch(b * LANES, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+                   tangents, energy, degenerate, work, scratch)
+    return energy, degenerate
+
+
+@njit(cache=True, nogil=True)
+def _batches_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
+    E = weights.shape[0]
+    energy = np.zeros(E)
+    degenerate = np.zeros(E, dtype=np.bool_)
+    work, scratch = _work(), _scratch()
+    for b in range((E + LANES - 1) // LANES):
+        _batch(b * LANES, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+               tangents, energy, degenerate, work, scratch)
+    return energy, degenerate
 
 
 PARALLEL_ELEMENTS = 400
@@ -253,13 +326,17 @@ def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke
     node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
     a_end = end_tangent q_e + e1, branches (E,) [rad] where each conversion is continued from)
     as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3); `mixed` and the unit
-    tangents kept between Newton iterates, `tangents` (E, Q, 3), as in _element.
+    tangents kept between Newton iterates, `tangents` (E, Q, 3), as in _batch. Raises
+    ZeroDivisionError where a deformed tangent is parallel to its element's pole or vanishes.
     """
     if tangents is None:
         tangents = _NO_TANGENTS
-    kernel = _elements_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _elements_serial
-    return kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
-                  mixed if with_tangent else 0, tangents)
+    kernel = _batches_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _batches_serial
+    energy, degenerate = kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
+                                mixed if with_tangent else 0, tangents)
+    if degenerate.any():
+        raise ZeroDivisionError(f"element {int(np.argmax(degenerate))}: the strains divide by 1 - T13^2 = 0")
+    return energy
 
 
 _NO_TANGENTS = np.zeros((1, 1, 3))
