@@ -27,7 +27,7 @@ from ..errors import ConvergenceError, ModelError
 from ..fem.blocks import BlockMatrix
 from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import element_dead_loads
-from ..fem.mass import element_mass
+from ..fem.mass import MassProducts, element_mass
 from ..fem.rigid import moved_rigidly
 from ..threads import blas_on_one_thread
 from ..trajectory import Trajectory
@@ -124,9 +124,7 @@ class DynamicSolver:
         self.assembler = self.problem.assembler
         mesh = model.mesh
         self.mass = BlockMatrix(element_mass(mesh), mesh.element_dofs, mesh.dof_count)
-        # products with the constant mass (several a step) go through its assembled form, which
-        # takes a quarter of the time of the blocks' (1,000 groom strands: 0.33 ms against 1.15)
-        self._mass_product = self.mass.tocsr()
+        self._mass_product = MassProducts(self.mass.blocks, mesh.element_dofs, mesh.dof_count)  # several a step
         self.alpha_m, self.alpha_f, self.beta, self.gamma = coefficients(settings)
         self.gravity_force = model.mesh.scatter(element_dead_loads(model, gravity_only=True))
         self.gravity_offset = self._gravity_offset()
