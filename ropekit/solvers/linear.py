@@ -82,9 +82,79 @@ def _cholesky_solve(abt, u, c0, c1, b, x):
     return True
 
 
+LANES = 16
+"""Chains of one length factored together, one per SIMD lane (_cholesky_lanes)."""
+
+
+@njit(cache=True, nogil=True)
+def _cholesky_lanes(abt, u, starts, n, b, x, ok, a, y, s, bad):
+    """_cholesky_solve for the LANES chains of n columns starting at starts[0:LANES], the same
+    operations in the same order for each (the same results to the bit), with the chains as the
+    innermost index of the work arrays a (n, u + 1, LANES), y (n, k, LANES), s and bad (LANES,),
+    so that every loop over them is one vector loop."""
+    k_rhs = b.shape[1]
+    for j in range(n):
+        for t in range(u + 1):
+            for lane in range(LANES):
+                a[j, t, lane] = abt[starts[lane] + j, t]
+        for r in range(k_rhs):
+            for lane in range(LANES):
+                y[j, r, lane] = b[starts[lane] + j, r]
+    bad[:] = False
+    for j in range(n):
+        i0 = max(0, j - u)
+        for i in range(i0, j + 1):
+            for lane in range(LANES):
+                s[lane] = a[j, u + i - j, lane]
+            for k in range(max(i0, i - u), i):
+                for lane in range(LANES):
+                    s[lane] -= a[i, u + k - i, lane] * a[j, u + k - j, lane]
+            if i < j:
+                for lane in range(LANES):
+                    a[j, u + i - j, lane] = s[lane] / a[i, u, lane]
+            else:
+                for lane in range(LANES):
+                    if s[lane] > 0.0:
+                        a[j, u, lane] = np.sqrt(s[lane])
+                    else:  # this chain is not positive definite; the others go on
+                        bad[lane] = True
+                        a[j, u, lane] = 1.0
+    for r in range(k_rhs):
+        for j in range(n):  # U^T y = b
+            for lane in range(LANES):
+                s[lane] = y[j, r, lane]
+            for k in range(max(0, j - u), j):
+                for lane in range(LANES):
+                    s[lane] -= a[j, u + k - j, lane] * y[k, r, lane]
+            for lane in range(LANES):
+                y[j, r, lane] = s[lane] / a[j, u, lane]
+        for j in range(n - 1, -1, -1):  # U x = y
+            for lane in range(LANES):
+                s[lane] = y[j, r, lane]
+            for k in range(j + 1, min(n, j + u + 1)):
+                for lane in range(LANES):
+                    s[lane] -= a[k, u + j - k, lane] * y[k, r, lane]
+            for lane in range(LANES):
+                y[j, r, lane] = s[lane] / a[j, u, lane]
+    for lane in range(LANES):
+        for j in range(n):
+            for r in range(k_rhs):
+                x[starts[lane] + j, r] = y[j, r, lane]
+        ok[lane] = not bad[lane]
+
+
 @njit(cache=True, parallel=True)
-def _cholesky_chains(abt, u, column_ptr, b, x, ok):
-    for c in prange(column_ptr.size - 1):
+def _cholesky_chains(abt, u, column_ptr, groups, single, b, x, ok):
+    """Chains LANES at a time from each of `groups` (the first of LANES consecutive chains of one
+    length), then the `single` ones alone, on every core."""
+    for g in prange(groups.size):
+        c = groups[g]
+        n = column_ptr[c + 1] - column_ptr[c]
+        a, y = np.empty((n, u + 1, LANES)), np.empty((n, b.shape[1], LANES))
+        _cholesky_lanes(abt, u, column_ptr[c:c + LANES], n, b, x, ok[c:c + LANES], a, y, np.empty(LANES),
+                        np.empty(LANES, dtype=np.bool_))
+    for i in prange(single.size):
+        c = single[i]
         ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
 
 
@@ -92,6 +162,19 @@ def _cholesky_chains(abt, u, column_ptr, b, x, ok):
 def _cholesky_chains_serial(abt, u, column_ptr, b, x, ok):
     for c in range(column_ptr.size - 1):
         ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
+
+
+def lane_groups(column_ptr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the first chain of each run of LANES consecutive chains of one length, the chains in no
+    such run) for chains starting at column_ptr: a groom's strands of one element count go
+    LANES at a time."""
+    lengths = np.diff(column_ptr)
+    starts = np.flatnonzero(np.concatenate([[True], lengths[1:] != lengths[:-1]]))
+    ends = np.append(starts[1:], lengths.size)
+    groups = np.concatenate([np.arange(a, e - LANES + 1, LANES) for a, e in zip(starts, ends)] + [np.zeros(0, int)])
+    grouped = np.zeros(lengths.size, dtype=bool)
+    grouped[(groups[:, None] + np.arange(LANES)).ravel()] = True
+    return groups.astype(np.int64), np.flatnonzero(~grouped).astype(np.int64)
 
 
 PARALLEL_UNKNOWNS = 7 * PARALLEL_BLOCKS
@@ -103,16 +186,18 @@ def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
     """x with A x = rhs (n,) or (n, k) for a symmetric A given by its upper band column by
     column, abt (n, upper + 1) with A[i, j] at abt[j, upper + i - j], by banded Cholesky (a
     quarter of the LU's work); the independent diagonal blocks starting at column_ptr (default:
-    one block), e.g. a groom's strands, in parallel. None when A is not positive definite.
-    abt is overwritten."""
+    one block), e.g. a groom's strands, in parallel, those of one size LANES at a time. None
+    when A is not positive definite. abt may be overwritten."""
     n = abt.shape[0]
     if column_ptr is None:
         column_ptr = np.array([0, n], dtype=np.int64)
     b = np.ascontiguousarray(rhs, dtype=float).reshape(n, -1)
     x = np.empty_like(b)
     ok = np.empty(column_ptr.size - 1, dtype=np.bool_)
-    kernel = _cholesky_chains if column_ptr.size > 2 and n >= PARALLEL_UNKNOWNS else _cholesky_chains_serial
-    kernel(abt, upper, column_ptr, b, x, ok)
+    if column_ptr.size > 2 and n >= PARALLEL_UNKNOWNS:
+        _cholesky_chains(abt, upper, column_ptr, *lane_groups(column_ptr), b, x, ok)
+    else:
+        _cholesky_chains_serial(abt, upper, column_ptr, b, x, ok)
     return x.reshape(np.shape(rhs)) if ok.all() else None
 
 

@@ -10,7 +10,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ropekit.fem.blocks import BlockMatrix
-from ropekit.solvers.linear import ReducedSystem, _ldl_solve, solve, solve_banded, solve_banded_spd
+from ropekit.solvers.linear import (PARALLEL_UNKNOWNS, ReducedSystem, _ldl_solve, lane_groups, solve, solve_banded,
+                                    solve_banded_spd)
 
 
 def _chain_blocks(elements: int, shift: float, seed: int = 0) -> BlockMatrix:
@@ -64,6 +65,28 @@ def test_cholesky_solves_independent_chains_apart():
     expected = np.linalg.solve(dense, rhs)
     assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
     dense[n1:, n1:] = _chain_blocks(8, -1.0, seed=5).tocsr().toarray()
+    assert solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns) is None
+
+
+def test_chains_of_one_length_go_lanes_at_a_time_with_the_same_results_to_the_bit():
+    """48 chains of 8 elements and 5 of 6, as a groom's strands: lane_groups puts 3 x 16 of the
+    first kind in lanes and factors the other 5 alone; every chain's solution is the one it
+    has solved alone (the same operations in the same order), and an indefinite chain inside a
+    lane group is declined."""
+    sizes = [8] * 48 + [6] * 5
+    blocks = [_chain_blocks(e, 1.0, seed=s).tocsr().toarray() for s, e in enumerate(sizes)]
+    columns = np.concatenate([[0], np.cumsum([len(b) for b in blocks])])
+    assert columns[-1] >= PARALLEL_UNKNOWNS  # the parallel path, where the lanes are
+    groups, single = lane_groups(columns)
+    assert groups.tolist() == [0, 16, 32] and single.tolist() == list(range(48, 53))
+    dense = np.zeros((columns[-1], columns[-1]))
+    for a, b, block in zip(columns[:-1], columns[1:], blocks):
+        dense[a:b, a:b] = block
+    rhs = np.random.default_rng(7).normal(size=(columns[-1], 2))
+    x = solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns)
+    for a, b, block in zip(columns[:-1], columns[1:], blocks):
+        assert np.array_equal(x[a:b], solve_banded_spd(_upper_columns(block, 13), 13, rhs[a:b]))
+    dense[columns[20]:columns[21], columns[20]:columns[21]] = _chain_blocks(8, -1.0, seed=3).tocsr().toarray()
     assert solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns) is None
 
 
