@@ -37,17 +37,26 @@ def _scaled_sum(a, x, b, y, out):
                 out[e, i, j] = a * x[e, i, j] + b * y[e, i, j]
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _entry(terms, e, a, b):
+    """Entry (a, b) of element e's block of terms = (x, sx, y, sy), sx x + sy y (x itself
+    when sy is 0: BlockSum, _terms)."""
+    x, sx, y, sy = terms
+    return x[e, a, b] if sy == 0.0 else sx * x[e, a, b] + sy * y[e, a, b]
+
+
 @njit(cache=True, nogil=True)
-def _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, upper_columns):
+def _reduce_element(e, terms, dofs, indptr, indices, data, upper, ab, upper_columns):
     """ab += Z^T B_e Z: all of it in LAPACK's band layout (lower + upper + 1, m), or with
     `upper_columns` its upper triangle column by column, (m, upper + 1) with column j's rows
-    j - upper to j in ab[j] (contiguous, as the Cholesky of linear.py reads them)."""
+    j - upper to j in ab[j] (contiguous, as the Cholesky of linear.py reads them). B_e from
+    `terms` (_entry)."""
     for a in range(14):
         da = dofs[e, a]
         for ka in range(indptr[da], indptr[da + 1]):
             ca, za = indices[ka], data[ka]
             for b in range(14):
-                v = za * blocks[e, a, b]
+                v = za * _entry(terms, e, a, b)
                 if v == 0.0:
                     continue
                 db = dofs[e, b]
@@ -60,14 +69,14 @@ def _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, upper_col
 
 
 @njit(cache=True)
-def _reduce_banded(blocks, dofs, indptr, indices, data, upper, ab):
+def _reduce_banded(terms, dofs, indptr, indices, data, upper, ab):
     """ab (banded, LAPACK layout with `upper` superdiagonals) += Z^T (sum of blocks) Z."""
-    for e in range(blocks.shape[0]):
-        _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, False)
+    for e in range(dofs.shape[0]):
+        _reduce_element(e, terms, dofs, indptr, indices, data, upper, ab, False)
 
 
 @njit(cache=True, nogil=True)
-def _reduce_direct(e, blocks, columns, upper, ab):
+def _reduce_direct(e, terms, columns, upper, ab):
     """The upper columns of B_e for an element whose every unknown is a reduced unknown of its
     own (Z's row a unit entry) or held outright (no entry, column -1): a groom strand's
     elements past its root. The same sums as _reduce_element's, without Z's indirection."""
@@ -78,33 +87,33 @@ def _reduce_direct(e, blocks, columns, upper, ab):
         for b in range(14):
             cb = columns[e, b]
             if cb >= ca:
-                ab[cb, upper + ca - cb] += blocks[e, a, b]
+                ab[cb, upper + ca - cb] += _entry(terms, e, a, b)
 
 
 @njit(cache=True, nogil=True)
-def _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+def _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
     for i in range(element_ptr[c], element_ptr[c + 1]):
         e = element_order[i]
         if direct[e]:
-            _reduce_direct(e, blocks, columns, upper, ab)
+            _reduce_direct(e, terms, columns, upper, ab)
         else:
-            _reduce_element(e, blocks, dofs, indptr, indices, data, upper, ab, True)
+            _reduce_element(e, terms, dofs, indptr, indices, data, upper, ab, True)
 
 
 @njit(cache=True, parallel=True)
-def _reduce_chains_parallel(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns,
+def _reduce_chains_parallel(terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns,
                             ab):
     """The upper columns of Z^T (sum of blocks) Z (_reduce_element, or _reduce_direct for the
     `direct` elements, (E,), with their unknowns' reduced `columns` (E, 14)), the chains in
     parallel: a chain's elements touch only its own columns."""
     for c in prange(element_ptr.size - 1):
-        _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
+        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
 
 
 @njit(cache=True)
-def _reduce_chains_serial(blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+def _reduce_chains_serial(terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
     for c in range(element_ptr.size - 1):
-        _reduce_chain(c, blocks, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
+        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
 
 
 @njit(cache=True)
@@ -238,24 +247,54 @@ class BlockMatrix:
             out += self.extra @ x
         return out
 
-    def combine(self, scale: float, other: "BlockMatrix", other_scale: float = 1.0,
-                out: np.ndarray | None = None) -> "BlockMatrix":
-        """scale * self + other_scale * other (same element DOFs); its blocks written into `out`
-        when given (which may be either operand's blocks: a groom's tangent is 19 MB)."""
-        extra = [s * m.extra for s, m in ((scale, self), (other_scale, other)) if m.extra is not None]
-        total = None
-        for e in extra:
-            total = e.tocsr() if total is None else total + e.tocsr()
-        blocks = np.empty_like(self.blocks) if out is None else out
+    def combine(self, scale: float, other: "BlockMatrix", other_scale: float = 1.0) -> "BlockMatrix":
+        """scale * self + other_scale * other (same element DOFs), summed now (BlockSum sums
+        where it is used)."""
+        blocks = np.empty_like(self.blocks)
         if len(self.blocks) < PARALLEL_BLOCKS:
             np.add(scale * self.blocks, other_scale * other.blocks, out=blocks)
         else:
             _scaled_sum(float(scale), self.blocks, float(other_scale), np.ascontiguousarray(other.blocks), blocks)
-        return BlockMatrix(blocks, self.dofs, self.shape[0], None if total is None else total.tocoo())
+        return BlockMatrix(blocks, self.dofs, self.shape[0], _summed_extra(scale, self, other_scale, other))
 
     def tocsr(self) -> sp.csr_matrix:
         out = blocks_to_csr(self.blocks, self.dofs, self.shape[0])
         return out + self.extra.tocsr() if self.extra is not None else out
+
+
+class BlockSum(BlockMatrix):
+    """scale * first + other_scale * other (same element DOFs) kept as its two terms: the
+    reductions of ReducedOperator add them entry by entry as they go, so a dynamic step's
+    effective tangent, mass plus stiffness, is never written out (a groom of 12,000 elements:
+    19 MB, 2 ms a sum). `blocks` sums them on first use."""
+
+    def __init__(self, scale: float, first: BlockMatrix, other_scale: float, other: BlockMatrix) -> None:
+        self.terms = (first.blocks, float(scale), np.ascontiguousarray(other.blocks), float(other_scale))
+        self.dofs = first.dofs
+        self.shape = first.shape
+        self.extra = _summed_extra(scale, first, other_scale, other)
+
+    @cached_property
+    def blocks(self) -> np.ndarray:
+        x, sx, y, sy = self.terms
+        out = np.empty_like(x)
+        _scaled_sum(sx, x, sy, y, out)
+        return out
+
+
+def _summed_extra(scale: float, first: BlockMatrix, other_scale: float, other: BlockMatrix):
+    """scale * first.extra + other_scale * other.extra (COO), None when neither has any."""
+    total = None
+    for part in (s * m.extra for s, m in ((scale, first), (other_scale, other)) if m.extra is not None):
+        total = part.tocsr() if total is None else total + part.tocsr()
+    return None if total is None else total.tocoo()
+
+
+def _terms(matrix: BlockMatrix) -> tuple:
+    """The element blocks of a BlockMatrix as the reduction kernels read them (_entry)."""
+    if isinstance(matrix, BlockSum):
+        return matrix.terms
+    return (matrix.blocks, 1.0, matrix.blocks, 0.0)
 
 
 def _direct_columns(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
@@ -341,7 +380,7 @@ class ReducedOperator:
         ab = np.zeros((self.m, self.upper + 1))
         _, element_ptr, order = self.chains
         kernel = _reduce_chains_parallel if len(order) >= PARALLEL_BLOCKS else _reduce_chains_serial
-        kernel(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order,
+        kernel(_terms(matrix), matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order,
                *self._direct, ab)
         return ab
 
@@ -349,7 +388,7 @@ class ReducedOperator:
         """Z^T A Z in LAPACK banded layout, (lower + upper + 1, m); extra entries must stay in
         the band (`fits`)."""
         ab = np.zeros((self.lower + self.upper + 1, self.m))
-        _reduce_banded(matrix.blocks, matrix.dofs, self.indptr, self.indices, self.data, self.upper, ab)
+        _reduce_banded(_terms(matrix), matrix.dofs, self.indptr, self.indices, self.data, self.upper, ab)
         if matrix.extra is not None:
             e = matrix.extra
             _reduce_entries(e.row.astype(np.int64), e.col.astype(np.int64), e.data, self.indptr,

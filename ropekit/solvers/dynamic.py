@@ -24,7 +24,7 @@ import numpy as np
 
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
-from ..fem.blocks import BlockMatrix
+from ..fem.blocks import BlockMatrix, BlockSum
 from ..fem.chart import CHARTS, Anchoring, Chart
 from ..fem.loads import element_dead_loads
 from ..fem.mass import MassProducts, element_mass
@@ -208,7 +208,7 @@ class DynamicSolver:
             inertia = self._mass_product @ ((1.0 - am) * a1 + am * a0 + alpha * ((1.0 - af) * v1 + af * v0))
             if with_tangent:
                 r, k = self.problem.residual_and_tangent(x, 1.0, chart, mixed=True)
-                k = self.mass.combine(m_coef + alpha * c_coef, k, 1.0 - af, out=k.blocks)
+                k = BlockSum(m_coef + alpha * c_coef, self.mass, 1.0 - af, k)
             else:
                 r, k = self.problem.residual(x, 1.0, chart), None
             last.update(x=x, force=r)
