@@ -27,7 +27,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ._kernels import roll_rate_jet
 from .shape import G0
@@ -139,11 +139,11 @@ class Reanchored(NamedTuple):
     elements: np.ndarray  # the re-anchored elements
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _unit_tangents(checks, dofs, q, out):
     """out[e, p] = normalize(checks[e, p] q_e + e1): compiled, it runs after every time step
     (12,000 groom elements: 1 ms; 6 ms through numpy)."""
-    for e in range(checks.shape[0]):
+    for e in prange(checks.shape[0]):
         for p in range(checks.shape[1]):
             size = 0.0
             for i in range(3):

@@ -13,20 +13,33 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .element import roll_of, section_axes
 
 
-@njit(cache=True, error_model="numpy")
+CHUNKS = 64
+"""Parts of the nodes moved in parallel, each with its own scratch vectors."""
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
 def _moved(q, positions, frames, curvatures, poles, rotation, c0, c1, out):
-    # per node, with small scratch vectors: numpy temporaries would cost more than the arithmetic
     out[:] = q
+    count = positions.shape[0]
+    chunks = min(count, CHUNKS)
+    for c in prange(chunks):
+        _move_nodes(c * count // chunks, (c + 1) * count // chunks, q, positions, frames, curvatures, poles,
+                    rotation, c0, c1, out)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _move_nodes(first, last, q, positions, frames, curvatures, poles, rotation, c0, c1, out):
+    # per node, with small scratch vectors: numpy temporaries would cost more than the arithmetic
     a, i2, c2, c3 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     r, ga, gi = np.empty(3), np.empty(3), np.empty(3)
     mr, ma, mi = np.empty(3), np.empty(3), np.empty(3)
     d_new, a_new, i2_new = np.empty(3), np.empty(3), np.empty(3)
-    for n in range(positions.shape[0]):
+    for n in range(first, last):
         t0, k, p, base = frames[n], curvatures[n], poles[n], 7 * n
         d0, d1, d2 = q[base], q[base + 1], q[base + 2]
         phi = q[base + 6]
