@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._kernels import roll_rate_jet
+from .element import PARALLEL_ELEMENTS
 from .shape import G0
 
 CHARTS = ("adaptive", "euler321")
@@ -140,10 +141,16 @@ class Reanchored(NamedTuple):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _unit_tangents(checks, dofs, q, out):
-    """out[e, p] = normalize(checks[e, p] q_e + e1): compiled, it runs after every time step
-    (12,000 groom elements: 1 ms; 6 ms through numpy)."""
+def _unit_tangents_parallel(checks, dofs, q, out):
     for e in prange(checks.shape[0]):
+        _unit_tangents(e, e + 1, checks, dofs, q, out)
+
+
+@njit(cache=True, nogil=True)
+def _unit_tangents(first, last, checks, dofs, q, out):
+    """out[e, p] = normalize(checks[e, p] q_e + e1) for elements first to last - 1: compiled,
+    it runs after every time step (12,000 groom elements on 2 cores: 1.6 ms; 6.3 through numpy)."""
+    for e in range(first, last):
         for p in range(checks.shape[1]):
             size = 0.0
             for i in range(3):
@@ -195,7 +202,11 @@ class Anchoring:
     def tangents(self, q: np.ndarray) -> np.ndarray:
         """Unit tangents (E, 3, 3) at xi = 0, 1/2, 1 of every element, reference components."""
         out = np.empty(self._checks.shape[:3])
-        _unit_tangents(self._checks, self.mesh.element_dofs, np.ascontiguousarray(q, dtype=float), out)
+        args = (self._checks, self.mesh.element_dofs, np.ascontiguousarray(q, dtype=float), out)
+        if len(out) >= PARALLEL_ELEMENTS:  # and never in the workers' fork server (batch/warm.py)
+            _unit_tangents_parallel(*args)
+        else:
+            _unit_tangents(0, len(out), *args)
         return out
 
     def reanchor(self, chart: Chart, q: np.ndarray, v: np.ndarray | None = None,

@@ -21,10 +21,13 @@ from .element import roll_of, section_axes
 CHUNKS = 64
 """Parts of the nodes moved in parallel, each with its own scratch vectors."""
 
+PARALLEL_NODES = 400
+"""From this many nodes on, they are moved on every core (below, starting the threads costs
+more; and the workers' fork server, which runs a small scene, must never start them)."""
+
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _moved(q, positions, frames, curvatures, poles, rotation, c0, c1, out):
-    out[:] = q
+def _moved_parallel(q, positions, frames, curvatures, poles, rotation, c0, c1, out):
     count = positions.shape[0]
     chunks = min(count, CHUNKS)
     for c in prange(chunks):
@@ -83,8 +86,13 @@ def moved_rigidly(mesh, chart, q: np.ndarray, rotation: np.ndarray, center_from:
     """q (ndof,) of the shape of q (in `chart`) moved by r -> center_to + rotation (r - center_from)
     (global components), phi in the same chart."""
     nodes = mesh.nodes
-    out = np.empty(mesh.dof_count)
-    _moved(np.ascontiguousarray(q, dtype=float), nodes.positions, np.ascontiguousarray(nodes.frames),
-           nodes.curvatures, np.ascontiguousarray(chart.node_poles), np.ascontiguousarray(rotation, dtype=float),
-           np.asarray(center_from, dtype=float), np.asarray(center_to, dtype=float), out)
+    out = np.array(q, dtype=float)  # phi and the rest of a node's unknowns start as they were
+    args = (np.ascontiguousarray(q, dtype=float), nodes.positions, np.ascontiguousarray(nodes.frames),
+            nodes.curvatures, np.ascontiguousarray(chart.node_poles), np.ascontiguousarray(rotation, dtype=float),
+            np.asarray(center_from, dtype=float), np.asarray(center_to, dtype=float), out)
+    count = nodes.positions.shape[0]
+    if count >= PARALLEL_NODES:
+        _moved_parallel(*args)
+    else:
+        _move_nodes(0, count, *args)
     return out
