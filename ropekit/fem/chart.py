@@ -176,9 +176,13 @@ class Anchoring:
 
         mesh = model.mesh
         self.mesh = mesh
-        e = np.repeat(np.arange(mesh.element_count), 3)
-        xi = np.tile([0.0, 0.5, 1.0], mesh.element_count)
-        self._checks = mesh.points(e, xi).G[:, 0:3].reshape(mesh.element_count, 3, 3, 14)
+        # the tangent operators at xi = 0 and 1 are the mesh's own: each element's start node is
+        # evaluated in that element (Mesh.nodes), and its end is end_tangent; only the middles
+        # are new (evaluating all three took 0.5 s for 1,000 groom strands)
+        count = mesh.element_count
+        middle = mesh.points(np.arange(count), np.full(count, 0.5)).G[:, 0:3]
+        start = mesh.nodes.G[mesh.connectivity[:, 0], 0:3]
+        self._checks = np.ascontiguousarray(np.stack([start, middle, mesh.end_tangent], axis=1))  # (E, 3, 3, 14)
         self.frozen = np.zeros(mesh.element_count, dtype=bool)
         ties = []
         for item in [*model.constraints, *model.loads]:

@@ -121,3 +121,14 @@ def test_force_change_of_a_reanchoring_is_the_force_evaluated_anew(name, moved):
     updated = before + assembler.force_change(q, old, q2, new)
     assert np.abs(after - before).max() > 1e-6 * np.abs(after).max()  # the charts' forces differ
     np.testing.assert_allclose(updated, after, rtol=0, atol=1e-12 * np.abs(after).max())
+
+
+@pytest.mark.parametrize("name", sorted(CENTERLINES))
+def test_the_reanchoring_checks_are_the_tangent_operators_at_the_ends_and_middles(name):
+    """Anchoring takes the operators at xi = 0 and 1 from the mesh (its nodes, its element
+    ends): the same as evaluating them at those points, to the bit."""
+    model = model_on(name)
+    count = model.mesh.element_count
+    direct = model.mesh.points(np.repeat(np.arange(count), 3), np.tile([0.0, 0.5, 1.0], count)).G[:, 0:3]
+    assert np.array_equal(Anchoring(model)._checks, direct.reshape(count, 3, 3, 14))
+
