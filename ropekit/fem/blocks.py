@@ -91,7 +91,9 @@ def _reduce_direct(e, terms, columns, upper, ab):
 
 
 @njit(cache=True, nogil=True)
-def _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+def _reduce_chain(c, terms, dofs, indptr, indices, data, upper, column_ptr, element_ptr, element_order, direct,
+                  columns, ab):
+    ab[column_ptr[c]:column_ptr[c + 1]] = 0.0  # here rather than by the caller: in parallel, and in cache
     for i in range(element_ptr[c], element_ptr[c + 1]):
         e = element_order[i]
         if direct[e]:
@@ -101,19 +103,22 @@ def _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, ele
 
 
 @njit(cache=True, parallel=True)
-def _reduce_chains_parallel(terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns,
-                            ab):
-    """The upper columns of Z^T (sum of blocks) Z (_reduce_element, or _reduce_direct for the
-    `direct` elements, (E,), with their unknowns' reduced `columns` (E, 14)), the chains in
+def _reduce_chains_parallel(terms, dofs, indptr, indices, data, upper, column_ptr, element_ptr, element_order, direct,
+                            columns, ab):
+    """ab = the upper columns of Z^T (sum of blocks) Z (_reduce_element, or _reduce_direct for
+    the `direct` elements, (E,), with their unknowns' reduced `columns` (E, 14)), the chains in
     parallel: a chain's elements touch only its own columns."""
     for c in prange(element_ptr.size - 1):
-        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
+        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, column_ptr, element_ptr, element_order, direct,
+                      columns, ab)
 
 
 @njit(cache=True)
-def _reduce_chains_serial(terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab):
+def _reduce_chains_serial(terms, dofs, indptr, indices, data, upper, column_ptr, element_ptr, element_order, direct,
+                          columns, ab):
     for c in range(element_ptr.size - 1):
-        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, element_ptr, element_order, direct, columns, ab)
+        _reduce_chain(c, terms, dofs, indptr, indices, data, upper, column_ptr, element_ptr, element_order, direct,
+                      columns, ab)
 
 
 @njit(cache=True)
@@ -387,11 +392,11 @@ class ReducedOperator:
     def reduce_upper(self, matrix: BlockMatrix) -> np.ndarray:
         """The upper band of a symmetric Z^T A Z of element blocks only (no extra entries),
         column by column: (m, upper + 1), column j's rows j - upper to j in row j."""
-        ab = np.zeros((self.m, self.upper + 1))
-        _, element_ptr, order = self.chains
+        ab = np.empty((self.m, self.upper + 1))  # every chain's columns zeroed by the kernel
+        column_ptr, element_ptr, order = self.chains
         kernel = _reduce_chains_parallel if len(order) >= PARALLEL_BLOCKS else _reduce_chains_serial
-        kernel(_terms(matrix), matrix.dofs, self.indptr, self.indices, self.data, self.upper, element_ptr, order,
-               *self._direct, ab)
+        kernel(_terms(matrix), matrix.dofs, self.indptr, self.indices, self.data, self.upper, column_ptr, element_ptr,
+               order, *self._direct, ab)
         return ab
 
     def reduce_banded(self, matrix: BlockMatrix) -> np.ndarray:
