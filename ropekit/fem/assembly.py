@@ -7,11 +7,13 @@ array.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 import scipy.sparse as sp
 
 from .blocks import BlockMatrix, blocks_to_csr
-from .element import element_forces
+from .element import element_forces, lane_operators
 
 
 _NO_TANGENT = np.zeros((1, 14, 14))
@@ -44,6 +46,11 @@ class Assembler:
         self._iterating = False  # whether they belong to the current Newton solve
         self._mixed = False  # whether the last tangent was a mixed iterate's, not the exact one
 
+    @cached_property
+    def _lanes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The mesh's operators G as the element kernel reads them (element.lane_operators)."""
+        return lane_operators(self.mesh.G)
+
     def begin_newton(self) -> bool:
         """Start a Newton solve (or start it over): its next mixed tangent is the exact one.
         Whether the last tangent was not exact, so that an iterate's tangent evaluated again
@@ -63,7 +70,7 @@ class Assembler:
         if tangent:
             self._mixed = mode == 2
         energy = element_forces(m.G, m.quadrature_weights, m.kq, self.natural, chart.arrays, m.stiffness,
-                                m.element_dofs, q, fe, ke, tangent, mode, self._tangents)
+                                m.element_dofs, q, fe, ke, tangent, mode, self._tangents, self._lanes)
         self._last = (np.array(q, dtype=float), chart, energy)
         return energy
 

@@ -120,14 +120,13 @@ _INPUTS, _OUTPUTS = 24, 73
 def _work():
     """Work arrays of one batch of LANES elements, the lanes last."""
     L = LANES
-    return (np.empty(_INPUTS * L), np.empty(_OUTPUTS * L), np.empty((6, 12, L)), np.empty((4, L)),
-            np.empty((8, 12, L)), np.empty((12, 12, L)), np.empty((12, 2, L)), np.empty((3, L)),
-            np.empty((14, L)), np.empty((14, L)), np.empty(L), np.empty(L))
+    return (np.empty(_INPUTS * L), np.empty(_OUTPUTS * L), np.empty((8, 12, L)), np.empty((12, 12, L)),
+            np.empty((12, 2, L)), np.empty((3, L)), np.empty((14, L)), np.empty((14, L)), np.empty(L), np.empty(L))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _batch(e0, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents,
-           energy, degenerate, work, scratch):
+def _batch(e0, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+           tangents, energy, degenerate, work, scratch):
     """Elements e0 to e0 + LANES - 1 (fewer at the end): energies into energy[e], forces and
     (optionally) tangents into fe[e], ke[e], and degenerate[e] where a point's deformed tangent
     is parallel to the element's pole or vanishes (1 - T13^2 = 0 in Eq. 4-5: the strains divide
@@ -135,7 +134,8 @@ def _batch(e0, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, wi
 
     G splits into P = G[0:6, POSITION] (a and a' from the positions and slopes) and the 2 x 2
     R = G[6:8, (6, 13)] (phi and phi' from the two rolls), so G^T H G is formed from P^T H P
-    (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one.
+    (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one;
+    `positions` and `rolls` hold them for the batches, the lanes last (lane_operators).
     Every work array holds the batch's lanes in its last index, and each loop over them is one
     vector loop; the gather of a point's G and unknowns and the end conversions go lane by lane.
     No floating-point contraction: an element's result does not depend on its lane or on the
@@ -146,7 +146,7 @@ def _batch(e0, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, wi
     tangent a/|a| in `tangents` (E, Q, 3); 2 weight the Hessian of e by the axial force of the
     strain linearized at the kept tangents, EA (a_kept . a - 1), instead of EA (|a| - 1), and
     keep the new ones (Newton's mixed iterates, MIXED_NEWTON)."""
-    inputs, outputs, P, R, T, kpp, kpr, krr, f, qe, w, en = work
+    inputs, outputs, T, kpp, kpr, krr, f, qe, w, en = work
     qe1, z3, u, hd, s33, w_a, dw_a, w_b, dw_b, f1, kk, k13, hd_a = scratch
     poles, end_poles, converts, end_tangent, branches = chart
     L = LANES
@@ -172,21 +172,20 @@ def _batch(e0, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, wi
         for j in range(14):
             qe[j, l] = qe1[j]
     for iq in range(n_q):
-        for l in range(n):  # the point's z = G q_e + g0 and the energy kernel's inputs, lane by lane
-            e = e0 + l
-            g = G[e, iq]
-            for i in range(6):
+        P, R = positions[e0 // L, iq], rolls[e0 // L, iq]
+        for i in range(6):  # the point's z = G q_e + g0, lanes innermost
+            for l in range(n):
                 acc = 0.0
                 for j in range(12):
-                    v = g[i, POSITION[j]]
-                    P[i, j, l] = v
-                    acc += v * qe[POSITION[j], l]
+                    acc += P[i, j, l] * qe[POSITION[j], l]
                 inputs[i * L + l] = acc
+        for l in range(n):
             inputs[l] += 1.0
-            R[0, l], R[1, l], R[2, l], R[3, l] = g[6, 6], g[6, 13], g[7, 6], g[7, 13]
-            phi = g[6, 6] * qe[6, l] + g[6, 13] * qe[13, l]
-            inputs[6 * L + l] = phi
-            inputs[7 * L + l] = g[7, 6] * qe[6, l] + g[7, 13] * qe[13, l]
+            inputs[6 * L + l] = R[0, l] * qe[6, l] + R[1, l] * qe[13, l]
+            inputs[7 * L + l] = R[2, l] * qe[6, l] + R[3, l] * qe[13, l]
+        for l in range(n):  # the energy kernel's other inputs, lane by lane
+            e = e0 + l
+            phi = inputs[6 * L + l]
             for c in range(3):
                 inputs[(8 + c) * L + l] = kq[e, iq, c]
                 inputs[(11 + c) * L + l] = kn[e, iq, c]
@@ -286,7 +285,8 @@ contended for the allocator, made two threads only 1.35 times faster than one)."
 
 
 @njit(parallel=True, cache=True, nogil=True)
-def _batches_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
+def _batches_parallel(positions, rolls, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+                      tangents):
     E = weights.shape[0]
     energy = np.zeros(E)
     degenerate = np.zeros(E, dtype=np.bool_)
@@ -295,20 +295,21 @@ def _batches_parallel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe,
     for c in prange(chunks):
         work, scratch = _work(), _scratch()
         for b in range(c * batches // chunks, (c + 1) * batches // chunks):
-            _batch(b * LANES, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
-                   tangents, energy, degenerate, work, scratch)
+            _batch(b * LANES, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke,
+                   with_tangent, mixed, tangents, energy, degenerate, work, scratch)
     return energy, degenerate
 
 
 @njit(cache=True, nogil=True)
-def _batches_serial(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed, tangents):
+def _batches_serial(positions, rolls, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
+                    tangents):
     E = weights.shape[0]
     energy = np.zeros(E)
     degenerate = np.zeros(E, dtype=np.bool_)
     work, scratch = _work(), _scratch()
     for b in range((E + LANES - 1) // LANES):
-        _batch(b * LANES, G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed,
-               tangents, energy, degenerate, work, scratch)
+        _batch(b * LANES, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke,
+               with_tangent, mixed, tangents, energy, degenerate, work, scratch)
     return energy, degenerate
 
 
@@ -316,8 +317,23 @@ PARALLEL_ELEMENTS = 400
 """Below this many elements the thread start-up costs more than it saves."""
 
 
+def lane_operators(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """G (E, Q, 8, 14) laid out for the kernel's batches of LANES elements: P = G[:, :, 0:6,
+    POSITION] as (B, Q, 6, 12, LANES) and R = G[:, :, 6:8, (6, 13)] as (B, Q, 4, LANES), the
+    last batch padded with zeros. The operators are constant, and gathering them into lanes at
+    every evaluation took a tenth of a tangent's time and a third of a force's."""
+    count, points = G.shape[:2]
+    batches = -(-count // LANES)
+    positions = np.zeros((batches * LANES, points, 6, 12))
+    positions[:count] = G[:, :, 0:6][:, :, :, POSITION]
+    rolls = np.zeros((batches * LANES, points, 4))
+    rolls[:count] = G[:, :, [6, 6, 7, 7], [6, 13, 6, 13]]
+    return (np.ascontiguousarray(positions.reshape(batches, LANES, points, 6, 12).transpose(0, 2, 3, 4, 1)),
+            np.ascontiguousarray(rolls.reshape(batches, LANES, points, 4).transpose(0, 2, 3, 1)))
+
+
 def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent, mixed=0,
-                   tangents=None):
+                   tangents=None, lanes=None):
     """Element energies (E,), forces fe (E, 14) and tangents ke (E, 14, 14), in place.
 
     G (E, Q, 8, 14), weights (E, Q) = Gauss weight times element length [m], kq (E, Q, 3) the
@@ -326,13 +342,16 @@ def element_forces(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke
     node's chart, converts (E,) whether they differ, end_tangent (E, 3, 14) with
     a_end = end_tangent q_e + e1, branches (E,) [rad] where each conversion is continued from)
     as Chart.arrays gives it, stiffness (E, 4) = (EA, GJ, EI2, EI3); `mixed` and the unit
-    tangents kept between Newton iterates, `tangents` (E, Q, 3), as in _batch. Raises
-    ZeroDivisionError where a deformed tangent is parallel to its element's pole or vanishes.
+    tangents kept between Newton iterates, `tangents` (E, Q, 3), as in _batch; `lanes`:
+    lane_operators(G), when the caller keeps them. Raises ZeroDivisionError where a deformed
+    tangent is parallel to its element's pole or vanishes.
     """
     if tangents is None:
         tangents = _NO_TANGENTS
+    if lanes is None:
+        lanes = lane_operators(G)
     kernel = _batches_parallel if weights.shape[0] >= PARALLEL_ELEMENTS else _batches_serial
-    energy, degenerate = kernel(G, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
+    energy, degenerate = kernel(*lanes, weights, kq, kn, chart, stiffness, element_dofs, q, fe, ke, with_tangent,
                                 mixed if with_tangent else 0, tangents)
     if degenerate.any():
         raise ZeroDivisionError(f"element {int(np.argmax(degenerate))}: the strains divide by 1 - T13^2 = 0")
