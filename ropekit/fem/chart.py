@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._kernels import roll_rate_jet
-from .element import PARALLEL_ELEMENTS
+from .element import PARALLEL_ELEMENTS, _c2
 from .shape import G0
 
 CHARTS = ("adaptive", "euler321")
@@ -80,7 +80,7 @@ class Chart:
         out = self.branches.copy()
         e = np.flatnonzero(self.converts)
         if e.size:
-            a = np.einsum("eij,ej->ei", mesh.end_tangent[e], q[mesh.element_dofs[e]]) + G0[0:3]
+            a = _end_tangents(mesh.end_tangent, mesh.element_dofs, np.ascontiguousarray(q, dtype=float), e)
             out[e] = continued(conversion(a, self.end_poles[e], self.poles[e]), self.branches[e])
         return out
 
@@ -109,17 +109,42 @@ def continued(angle: np.ndarray, branch: np.ndarray) -> np.ndarray:
     return branch + np.remainder(angle - branch + np.pi, 2.0 * np.pi) - np.pi
 
 
-def _c2(a: np.ndarray, p: np.ndarray) -> np.ndarray:
-    c = np.cross(p, a)
-    return c / np.linalg.norm(c, axis=1)[:, None]
-
-
 def conversion(a: np.ndarray, p_from: np.ndarray, p_to: np.ndarray) -> np.ndarray:
     """delta (n,) with phi_to = phi_from + delta for the same section frame at tangents a (n, 3):
     the angle about a that turns c2(p_to) onto c2(p_from), in (-pi, pi]."""
-    t = a / np.linalg.norm(a, axis=1)[:, None]
-    c_from, c_to = _c2(a, p_from), _c2(a, p_to)
-    return np.arctan2(np.einsum("ij,ij->i", t, np.cross(c_to, c_from)), np.einsum("ij,ij->i", c_to, c_from))
+    out = np.empty(len(a))
+    _conversions(*(np.ascontiguousarray(x, dtype=float) for x in (a, p_from, p_to)), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _conversions(a, p_from, p_to, out):
+    """conversion, point by point (compiled: after every step for the elements that convert,
+    and for all of them where the chart is re-anchored; 12,000 groom elements: 3 ms through
+    numpy's temporaries)."""
+    c_from, c_to = np.empty(3), np.empty(3)
+    for i in range(a.shape[0]):
+        _c2(p_from[i], a[i], c_from)
+        _c2(p_to[i], a[i], c_to)
+        size = np.sqrt(a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1] + a[i, 2] * a[i, 2])
+        cross = ((c_to[1] * c_from[2] - c_to[2] * c_from[1]) * a[i, 0]
+                 + (c_to[2] * c_from[0] - c_to[0] * c_from[2]) * a[i, 1]
+                 + (c_to[0] * c_from[1] - c_to[1] * c_from[0]) * a[i, 2]) / size
+        out[i] = np.arctan2(cross, c_to[0] * c_from[0] + c_to[1] * c_from[1] + c_to[2] * c_from[2])
+
+
+@njit(cache=True, nogil=True)
+def _end_tangents(end_tangent, dofs, q, elements):
+    """a = end_tangent[e] q_e + e1 (n, 3) at the end of each of `elements`, reference components."""
+    a = np.empty((elements.size, 3))
+    for n in range(elements.size):
+        e = elements[n]
+        for i in range(3):
+            acc = 0.0
+            for j in range(14):
+                acc += end_tangent[e, i, j] * q[dofs[e, j]]
+            a[n, i] = acc + (1.0 if i == 0 else 0.0)
+    return a
 
 
 @njit(cache=True)
