@@ -177,7 +177,7 @@ class DynamicSolver:
         q0, v0, a0, chart = state.q, state.v, state.a, state.chart
         t1 = state.t + dt
         reduction = reduce(self.model, 1.0, t1, near=q0, chart=chart)
-        predictor = q0 + dt * v0 + dt * dt * (0.5 - beta) * a0
+        predictor = _predictor(q0, v0, a0, dt, dt * dt * (0.5 - beta))
         m_coef = (1.0 - am) / (beta * dt * dt)
         c_coef = (1.0 - af) * gamma / (beta * dt)
         # mass-proportional damping joins the inertia (one product with M, one sum of blocks)
@@ -186,9 +186,7 @@ class DynamicSolver:
         damping = None if alpha else self.damping_matrix(q0, chart)
 
         def kinematics(x):
-            a1 = (x - predictor) / (beta * dt * dt)
-            v1 = v0 + dt * ((1.0 - gamma) * a0 + gamma * a1)
-            return a1, v1
+            return _kinematics(x, predictor, a0, v0, beta * dt * dt, dt, gamma)
 
         contact = self.problem.contact
         if contact is not None:
@@ -278,8 +276,8 @@ class DynamicSolver:
         if self.settings.integrator == "generalized_alpha" and self.settings.rho_inf < 1.0:
             # the velocity of the rigid motion itself, in the unknowns, by a forward difference
             eps = 1e-6 * dt
-            rigid = (moved_rigidly(mesh, chart, q, *self.carrier.between(state.t, state.t + eps)) - q) / eps
-            q = q + dt * (state.v - rigid)
+            moved = moved_rigidly(mesh, chart, q, *self.carrier.between(state.t, state.t + eps))
+            q = _relative_motion(q, state.v, moved, eps, dt)
         return moved_rigidly(mesh, chart, q, *self.carrier.between(state.t, t1))
 
     def reanchor(self, state: State) -> tuple[State, int]:
@@ -455,11 +453,41 @@ class DynamicSolver:
 
 
 @njit(cache=True, nogil=True)
+def _predictor(q0, v0, a0, dt, c):
+    """q0 + dt v0 + c a0 (c = dt^2 (1/2 - beta)): Newmark's predictor, in one pass. This and the
+    passes below do numpy's operations in numpy's order (the same results to the bit) without
+    its temporaries of the unknowns' size, which cost more than the arithmetic (a groom's
+    91,000 unknowns: 1.6 ms for the dozen of the balance, 0.12 ms in one pass)."""
+    out = np.empty(q0.size)
+    for i in range(q0.size):
+        out[i] = q0[i] + dt * v0[i] + c * a0[i]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _kinematics(x, predictor, a0, v0, beta_dt2, dt, gamma):
+    """a1 = (x - predictor) / (beta dt^2) and v1 = v0 + dt ((1 - gamma) a0 + gamma a1)."""
+    a1, v1 = np.empty(x.size), np.empty(x.size)
+    for i in range(x.size):
+        a1[i] = (x[i] - predictor[i]) / beta_dt2
+        v1[i] = v0[i] + dt * ((1.0 - gamma) * a0[i] + gamma * a1[i])
+    return a1, v1
+
+
+@njit(cache=True, nogil=True)
+def _relative_motion(q, v, moved, eps, dt):
+    """q + dt (v - (moved - q) / eps): the state advanced by its velocity relative to the rigid
+    motion that moved it to `moved` in eps seconds (DynamicSolver.predict)."""
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = q[i] + dt * (v[i] - (moved[i] - q[i]) / eps)
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _inertia_argument(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
     """(1 - am) a1 + am a0 + alpha ((1 - af) v1 + af v0), the vector the mass multiplies in a
-    step's balance, with a1 = (x - predictor) / (beta dt^2) and v1 = v0 + dt ((1 - gamma) a0 +
-    gamma a1), in one pass: numpy's dozen temporaries of the unknowns' size took 1.6 ms for a
-    groom's 91,000 unknowns, this 0.12 (the same operations, the same results to the bit)."""
+    step's balance, with a1 and v1 of _kinematics."""
     out = np.empty(x.size)
     for i in range(x.size):
         a1 = (x[i] - predictor[i]) / beta_dt2
