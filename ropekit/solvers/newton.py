@@ -38,20 +38,23 @@ def line_search(residual_and_tangent: Callable, residual: Callable, system, q: n
     Slender rods legitimately raise the residual by orders of magnitude on the first step of a
     load increment (the axial term spikes after a bending step) and then converge
     quadratically, so a descent condition would throttle them; only non-finite residuals or a
-    growth beyond GROWTH_LIMIT are backtracked, by halving. Returns (alpha, (r, K) at the
-    accepted point, or None when it backtracked) so the full step costs no extra assembly.
+    growth beyond GROWTH_LIMIT are backtracked, by halving. Returns (alpha, (r, K) at the accepted
+    point, or None when it backtracked, the accepted point q + alpha dq) so the full step costs no
+    extra assembly.
     """
-    r, k = residual_and_tangent(q + dq)
+    x = q + dq
+    r, k = residual_and_tangent(x)
     trial = float(np.linalg.norm(system.project(r)))
     if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
-        return 1.0, (r, k)
+        return 1.0, (r, k), x
     alpha = 0.5
     for _ in range(7):
-        trial = float(np.linalg.norm(system.project(residual(q + alpha * dq))))
+        x = q + alpha * dq
+        trial = float(np.linalg.norm(system.project(residual(x))))
         if np.isfinite(trial) and trial <= GROWTH_LIMIT * max(norm, 1e-300):
-            break
+            return alpha, None, x
         alpha *= 0.5
-    return alpha, None
+    return alpha, None, q + alpha * dq
 
 
 def _predicted(history: list[float], rates: list[float] | None) -> float:
@@ -156,11 +159,12 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         converging = arrived is None and _predicted(history, rates) < CONFIDENT * target
         evaluate = (lambda x: (residual(x), None)) if converging else residual_and_tangent
         if settings.line_search:
-            alpha, evaluated = line_search(evaluate, residual, system, q, dq, norm)
+            alpha, evaluated, q = line_search(evaluate, residual, system, q, dq, norm)
         else:
-            alpha, evaluated = 1.0, evaluate(q + dq)
-        q = q + alpha * dq
-        if np.linalg.norm(alpha * dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
+            q = q + dq
+            alpha, evaluated = 1.0, evaluate(q)
+        # alpha is a power of two: alpha |dq| is |alpha dq| to the bit
+        if alpha * np.linalg.norm(dq) <= settings.increment_tolerance * (1.0 + np.linalg.norm(q)) and \
                 norm <= 1e3 * settings.residual_tolerance * scale and (arrived is None or arrived()):
             r_final = evaluated[0] if evaluated is not None else residual(q)
             history.append(float(np.linalg.norm(system.project(r_final))))
