@@ -62,6 +62,12 @@ def rotation_jacobian(zn, p):
     return sp.Matrix([d_theta1, d_theta2, d_theta3]), i2, i3, a / n
 
 
+def _signature(name, args, doc):
+    """The decorator, definition and docstring lines of a generated kernel."""
+    return ["@njit(cache=True, nogil=True, error_model=\"numpy\")", f"def {name}({', '.join(args)}):",
+            f'    """{doc}"""']
+
+
 def emit(name, args, outputs, doc, returns=None):
     """Print a numba function computing the flattened output expressions with CSE (and
     returning `returns`, when given)."""
@@ -76,11 +82,7 @@ def emit(name, args, outputs, doc, returns=None):
         flat.append(returns)
     repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
     printer = PythonCodePrinter({"standard": "python3"})
-    lines = [
-        "@njit(cache=True, nogil=True, error_model=\"numpy\")",
-        f"def {name}({', '.join(args)}):",
-        f'    """{doc}"""',
-    ]
+    lines = _signature(name, args, doc)
     for sym, expr in repl:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
     for tgt, expr in zip(targets, reduced):
@@ -126,12 +128,7 @@ def emit_lanes(name, inputs, outputs, doc, returns=None, substitutions=None):
     used = set().union(*(sp.sympify(e).free_symbols for e in flat))
     repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
     printer = LanePrinter({"standard": "python3"})
-    lines = [
-        "@njit(cache=True, nogil=True, error_model=\"numpy\")",
-        f"def {name}(I, O, n):",
-        f'    """{doc}"""',
-        "    for l in range(n):",
-    ]
+    lines = _signature(name, ["I", "O", "n"], doc) + ["    for l in range(n):"]
     for r, symbol in enumerate(inputs):
         if symbol in used:
             lines.append(f"        {symbol} = I[{r * LANES} + l]")
