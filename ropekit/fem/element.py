@@ -137,7 +137,8 @@ def _batch(e0, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs
     (dense for a curved element), P^T H R and R^T H R without testing G's zeros one by one;
     `positions` and `rolls` hold them for the batches, the lanes last (lane_operators).
     Every work array holds the batch's lanes in its last index, and each loop over them is one
-    vector loop; the gather of a point's G and unknowns and the end conversions go lane by lane.
+    vector loop; the gather of each element's unknowns and point data and the end conversions go
+    lane by lane.
     No floating-point contraction: an element's result does not depend on its lane or on the
     processor (with fused multiply-adds the forces differed from these by 6e-11 of the largest,
     the round-off of e = |a| - 1 times EA, for 8% less time a tangent).
@@ -158,7 +159,7 @@ def _batch(e0, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs
         kpp[:, :, :] = 0.0
         kpr[:, :, :] = 0.0
         krr[:, :] = 0.0
-    for l in range(n):  # the element unknowns, with the end conversion's roll (element.py)
+    for l in range(n):  # the element unknowns, with the end conversion's roll
         e = e0 + l
         degenerate[e] = False
         for j in range(14):
@@ -166,9 +167,9 @@ def _batch(e0, positions, rolls, weights, kq, kn, chart, stiffness, element_dofs
         if converts[e]:
             raw = _end_conversion(e, end_tangent, qe1, end_poles[e], poles[e], u[l], hd[l], s33, w_a, dw_a,
                                   w_b, dw_b)
-            qe1[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi
+            qe1[13] += branches[e] + (raw - branches[e] + np.pi) % (2.0 * np.pi) - np.pi  # chart.continued
         else:
-            qe1[13] += branches[e]
+            qe1[13] += branches[e]  # constant: a ring's closed-in twist (Rod.twist_turns) or zero
         for j in range(14):
             qe[j, l] = qe1[j]
     for iq in range(n_q):
