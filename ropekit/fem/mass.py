@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .blocks import blocks_to_csr
 from .shape import gauss
 
 
@@ -55,8 +56,6 @@ class MassProducts:
         rebuilt[:, _ROLLS[:, None], _ROLLS] = self.rolls
         self._assembled = None
         if not np.array_equal(rebuilt, blocks):
-            from .blocks import blocks_to_csr
-
             self._assembled = blocks_to_csr(blocks, element_dofs, dof_count)
 
     def __matmul__(self, x: np.ndarray) -> np.ndarray:
