@@ -138,12 +138,7 @@ def _end_tangents(end_tangent, dofs, q, elements):
     """a = end_tangent[e] q_e + e1 (n, 3) at the end of each of `elements`, reference components."""
     a = np.empty((elements.size, 3))
     for n in range(elements.size):
-        e = elements[n]
-        for i in range(3):
-            acc = 0.0
-            for j in range(14):
-                acc += end_tangent[e, i, j] * q[dofs[e, j]]
-            a[n, i] = acc + (1.0 if i == 0 else 0.0)
+        _tangent(end_tangent[elements[n]], dofs[elements[n]], q, a[n])
     return a
 
 
@@ -177,17 +172,21 @@ def _unit_tangents(first, last, checks, dofs, q, out):
     it runs after every time step (12,000 groom elements on 2 cores: 1.6 ms; 6.3 through numpy)."""
     for e in range(first, last):
         for p in range(checks.shape[1]):
-            size = 0.0
+            a = out[e, p]
+            _tangent(checks[e, p], dofs[e], q, a)
+            size = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
             for i in range(3):
-                acc = 0.0
-                for j in range(14):
-                    acc += checks[e, p, i, j] * q[dofs[e, j]]
-                acc += 1.0 if i == 0 else 0.0  # a = G q_e + e1
-                out[e, p, i] = acc
-                size += acc * acc
-            size = np.sqrt(size)
-            for i in range(3):
-                out[e, p, i] /= size
+                a[i] /= size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tangent(operator, dofs, q, out):
+    """out = operator q_e + e1 (3,): an element's tangent a at a point, reference components."""
+    for i in range(3):
+        acc = 0.0
+        for j in range(14):
+            acc += operator[i, j] * q[dofs[j]]
+        out[i] = acc + (1.0 if i == 0 else 0.0)
 
 
 class Anchoring:

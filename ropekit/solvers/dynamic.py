@@ -464,13 +464,19 @@ def _predictor(q0, v0, a0, dt, c):
     return out
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _rates(x, predictor, a0, v0, beta_dt2, dt, gamma):
+    """One unknown's a1 = (x - predictor) / (beta dt^2) and v1 = v0 + dt ((1 - gamma) a0 + gamma a1)."""
+    a1 = (x - predictor) / beta_dt2
+    return a1, v0 + dt * ((1.0 - gamma) * a0 + gamma * a1)
+
+
 @njit(cache=True, nogil=True)
 def _kinematics(x, predictor, a0, v0, beta_dt2, dt, gamma):
-    """a1 = (x - predictor) / (beta dt^2) and v1 = v0 + dt ((1 - gamma) a0 + gamma a1)."""
+    """a1 and v1 (_rates) of every unknown."""
     a1, v1 = np.empty(x.size), np.empty(x.size)
     for i in range(x.size):
-        a1[i] = (x[i] - predictor[i]) / beta_dt2
-        v1[i] = v0[i] + dt * ((1.0 - gamma) * a0[i] + gamma * a1[i])
+        a1[i], v1[i] = _rates(x[i], predictor[i], a0[i], v0[i], beta_dt2, dt, gamma)
     return a1, v1
 
 
@@ -487,11 +493,10 @@ def _relative_motion(q, v, moved, eps, dt):
 @njit(cache=True, nogil=True)
 def _inertia_argument(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
     """(1 - am) a1 + am a0 + alpha ((1 - af) v1 + af v0), the vector the mass multiplies in a
-    step's balance, with a1 and v1 of _kinematics."""
+    step's balance, with a1 and v1 of _rates."""
     out = np.empty(x.size)
     for i in range(x.size):
-        a1 = (x[i] - predictor[i]) / beta_dt2
-        v1 = v0[i] + dt * ((1.0 - gamma) * a0[i] + gamma * a1)
+        a1, v1 = _rates(x[i], predictor[i], a0[i], v0[i], beta_dt2, dt, gamma)
         out[i] = (1.0 - am) * a1 + am * a0[i] + alpha * ((1.0 - af) * v1 + af * v0[i])
     return out
 
