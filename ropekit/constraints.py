@@ -219,7 +219,7 @@ class ConstraintSystem:
         self.blocks = self._blocks(mesh.dof_count)
         self._group(self.blocks)
         self._cache: dict = {}
-        self._svds: list = []  # (matrix, its SVD) of each stack of the last reduction
+        self._factors: list = []  # (matrix, its factorization) of each stack of the last reduction
         self.carrier = self._common_carrier()
 
     def _common_carrier(self) -> Carrier | None:
@@ -384,41 +384,73 @@ class ConstraintSystem:
 
     def _pseudo_inverse(self, c: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
         """Pseudo-inverses (m, k, r) of the stack of matrices c (m, r, k), singular values
-        below rcond times each one's largest taken as zero (numpy's pinv), from the SVD that
-        the last reduction made of the same matrices where there is one: a step reduces its
-        constraints at its end time and then makes its rates consistent there (1,000 riding
-        clamps: 5 ms a step for the SVD)."""
-        for matrix, (u, sv, vt) in self._svds:
+        below rcond times each one's largest taken as zero (numpy's pinv), from the
+        factorization that the last reduction made of the same matrices where there is one: a
+        step reduces its constraints at its end time and then makes its rates consistent there.
+        For blocks of full row rank, C^+ = Q1 R1^-T from C^T = Q1 R1."""
+        for matrix, factors in self._factors:
             if matrix.shape == c.shape and np.array_equal(matrix, c):
                 break
         else:
             return np.linalg.pinv(c, rcond=rcond)
+        if factors[0] == "qr":
+            _, q1, r1 = factors
+            return q1 @ np.linalg.inv(np.swapaxes(r1, 1, 2))
+        _, u, sv, vt = factors
         kept = sv > rcond * sv.max(axis=1, initial=0.0, keepdims=True)
         inverse = np.divide(1.0, sv, out=np.zeros_like(sv), where=kept)
         r = sv.shape[1]  # min(rows, columns): the singular vectors that pair with sv
         return np.swapaxes(vt[:, :r], 1, 2) @ (inverse[:, :, None] * np.swapaxes(u[:, :, :r], 1, 2))
 
+    @staticmethod
+    def _factor(c: np.ndarray) -> tuple:
+        """("qr", Q1 (m, k, r), R1 (m, r, r)) and the null spaces (m, k - r, k) from the
+        complete QR of C^T (m, k, r) when every block clearly has full row rank (a fifth of an
+        SVD's cost; 1,000 riding clamps are reduced every step), else ("svd", u, sv, vt) and
+        None: the SVD ranks each block itself."""
+        m, r, k = c.shape
+        if 0 < r <= QR_ROWS and r < k:
+            q, rr = np.linalg.qr(np.swapaxes(c, 1, 2), mode="complete")  # (m, k, k), (m, k, r)
+            diag = np.abs(np.diagonal(rr, axis1=1, axis2=2))
+            # the smallest singular value is at least about 4^-r times |R|'s smallest diagonal
+            # entry, so with few rows a clear diagonal means the SVD would find full rank too
+            if np.all(diag.min(axis=1) > QR_RANK_MARGIN * diag.max(axis=1)):
+                return ("qr", q[:, :, :r], rr[:, :r, :]), np.swapaxes(q[:, :, r:], 1, 2)
+        u, sv, vt = np.linalg.svd(c)  # (m, r, r), (m, min(r, k)), (m, k, k)
+        return ("svd", u, sv, vt), None
+
     def _reduce(self, stacks: list[Stack]) -> Reduction:
         n = self.model.mesh.dof_count
-        self._svds = []
+        self._factors = []
         particular = np.zeros(n)
         constrained = np.zeros(n, dtype=bool)
         anchors, row_parts, value_parts, lengths = [], [], [], []
         for st in stacks:
-            u, sv, vt = np.linalg.svd(st.matrix)  # (m, r, r), (m, min(r, k)), (m, k, k)
-            self._svds.append((st.matrix, (u, sv, vt)))
-            top = sv[:, :1] if sv.shape[1] else np.zeros((len(sv), 1))
-            rank = np.where(top[:, 0] > 0, np.sum(sv > 1e-10 * top, axis=1), 0)
-            for rk in np.unique(rank):
-                sel = np.flatnonzero(rank == rk)
-                dofs, c, rhs, v = st.dofs[sel], st.matrix[sel], st.values[sel], vt[sel]
-                qs = np.einsum("mik,mi->mk", v[:, :rk], np.einsum("mri,mr->mi", u[sel][:, :, :rk], rhs) / sv[sel][:, :rk])
+            factors, null = self._factor(st.matrix)
+            self._factors.append((st.matrix, factors))
+            if factors[0] == "qr":  # full row rank: q = Q1 R1^-T c, the minimum-norm solution
+                _, q1, r1 = factors
+                y = np.linalg.solve(np.swapaxes(r1, 1, 2), st.values[:, :, None])[:, :, 0]
+                parts = [(np.arange(len(st.dofs)), _apply(q1, y), null)]
+            else:
+                _, u, sv, vt = factors
+                top = sv[:, :1] if sv.shape[1] else np.zeros((len(sv), 1))
+                rank = np.where(top[:, 0] > 0, np.sum(sv > 1e-10 * top, axis=1), 0)
+                parts = []
+                for rk in np.unique(rank):
+                    sel = np.flatnonzero(rank == rk)
+                    v = vt[sel]
+                    qs = np.einsum("mik,mi->mk", v[:, :rk],
+                                   np.einsum("mri,mr->mi", u[sel][:, :, :rk], st.values[sel]) / sv[sel][:, :rk])
+                    parts.append((sel, qs, v[:, rk:]))
+            for sel, qs, null in parts:
+                dofs, c, rhs = st.dofs[sel], st.matrix[sel], st.values[sel]
                 misfit = np.linalg.norm(_apply(c, qs) - rhs, axis=1) > 1e-8 * (1.0 + np.linalg.norm(rhs, axis=1))
                 if misfit.any():
                     raise ConstraintError(f"conflicting constraints: {st.sources[sel[np.argmax(misfit)]]}")
                 particular[dofs] = qs
                 constrained[dofs] = True
-                null = v[:, rk:]  # (m, k - rk, k), each row a basis column anchored at its first DOF
+                # null (m, k - rank, k): each row a basis column anchored at its first DOF
                 keep = np.abs(null) > 1e-14
                 anchors.append(np.repeat(dofs[:, 0], null.shape[1]))
                 row_parts.append(np.broadcast_to(dofs[:, None, :], null.shape)[keep])
@@ -443,6 +475,12 @@ class ConstraintSystem:
         basis = sp.csr_matrix((values[entry], col_index[entry], indptr), shape=(n, len(order)))
         basis.has_sorted_indices = True
         return Reduction(basis, particular)
+
+
+QR_ROWS, QR_RANK_MARGIN = 8, 1e-6
+"""A block of at most QR_ROWS constraints is factored by QR when its R's smallest diagonal
+entry exceeds QR_RANK_MARGIN of its largest; otherwise by SVD, which ranks it (singular values
+above 1e-10 of the largest)."""
 
 
 def _apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:

@@ -46,3 +46,33 @@ def test_consistent_rates_follow_the_supports_to_third_order():
     print(f"\nviolation {coarse:.2e} -> {fine:.2e}: order {order:.2f} (random rates: {raw:.2f})")
     assert order > 2.7
     assert raw < 1.5
+
+
+def test_reduction_by_qr_equals_the_svds(monkeypatch):
+    """The riding clamps' blocks (6 rows, 7 DOFs, full rank) are reduced through the QR of C^T;
+    SOURCE: linear algebra: the minimum-norm particular solution and the null space's projector
+    are unique, so the SVD's (every block through it when QR_ROWS = 0) must match.
+    TOLERANCE: 1e-12 of the largest entry (round-off of two factorizations of 6 x 7 blocks)."""
+    from ropekit import constraints
+
+    model = groom_scene(5, 0.05).model
+    near = model.mesh.rest_state
+    by_qr = type(model.constraint_system)(model)._reduce(model.constraint_system.stacks(1.0, 0.6, near))
+    monkeypatch.setattr(constraints, "QR_ROWS", 0)
+    by_svd = type(model.constraint_system)(model)._reduce(model.constraint_system.stacks(1.0, 0.6, near))
+    np.testing.assert_allclose(by_qr.particular, by_svd.particular, rtol=0,
+                               atol=1e-12 * np.abs(by_svd.particular).max())
+    zq, zs = by_qr.basis.toarray(), by_svd.basis.toarray()
+    np.testing.assert_allclose(zq @ zq.T, zs @ zs.T, rtol=0, atol=1e-12)
+
+
+def test_a_rank_deficient_block_is_left_to_the_svd():
+    """Two equal rows: unpivoted QR cannot rank the block, so the SVD must (and finds rank 1)."""
+    from ropekit.constraints import ConstraintSystem
+
+    c = np.array([[[1.0, 2.0, 0.0], [1.0, 2.0, 0.0]]])
+    factors, null = ConstraintSystem._factor(c)
+    assert factors[0] == "svd" and null is None
+    factors, null = ConstraintSystem._factor(c[:, :1])
+    assert factors[0] == "qr" and null.shape == (1, 2, 3)
+    np.testing.assert_allclose(null[0] @ c[0, 0], 0.0, atol=1e-15)
