@@ -122,9 +122,28 @@ class _Supports:
             self.normals = np.array([_normals(np.asarray(it.constraint.slide, dtype=float)) for it in items])
         if self.clamp:
             self.held = np.array([it.held for it in items])
+        self._rotated = any(r is not None for r in self.rotates)
+        self._last: tuple | None = None  # (lam, time, chart, rows before the roll's branch)
 
     def rows(self, lam: float, time: float, near: np.ndarray | None, chart) -> tuple[np.ndarray, np.ndarray]:
-        """(coefficients (m, r, 14), values (m, r)) at load factor lam and time [s]."""
+        """(coefficients (m, r, 14), values (m, r)) at load factor lam and time [s], held rolls
+        on the branch nearest the state `near` (if given). The rows of the last lam, time and
+        chart are kept: a dynamic step reduces its constraints at its end time and then makes
+        its rates consistent there (1,000 riding clamps: 1 ms a call)."""
+        last = self._last
+        if last is None or last[0] != lam or last[1] != time or last[2] is not chart:
+            last = self._last = (lam, time, chart, self._rows(lam, time, chart))
+        coef, value = last[3]
+        if near is None or not self.clamp:
+            return coef, value
+        phi = value[:, -1]
+        current = np.sum(self.Gphi * near[self.dofs], axis=1)
+        value = value.copy()
+        value[:, -1] = phi + 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
+        return coef, value
+
+    def _rows(self, lam: float, time: float, chart) -> tuple[np.ndarray, np.ndarray]:
+        """rows, with held rolls on the chart's own branch."""
         target = self.base if self.motion is None else np.broadcast_to(self.motion.position(time, self.base),
                                                                        self.base.shape)
         move = lam * (target - self.r0)  # (m, 3) global
@@ -145,15 +164,12 @@ class _Supports:
                 turn = _rotation().from_rotvec(lam * rot.as_rotvec()).as_matrix()
                 held = held.copy()
                 held[moved] = np.einsum("mkj,mij->mki", self.t0[moved], turn)  # each row turned
-        if any(r is not None for r in self.rotates):
+        if self._rotated:
             held = np.array([h if r is None else h @ r.matrix(lam).T for h, r in zip(held, self.rotates)])
         local = held @ self.t0.transpose(0, 2, 1)  # held frame in reference components, rows
         # tangent direction: a . n = 0 for the two section axes of the held frame; roll by phi
         tangent = local[:, 1:3] @ self.Ga
         phi = roll_angle(local[:, 0], local[:, 1], chart.at(self.element))
-        if near is not None:
-            current = np.sum(self.Gphi * near[self.dofs], axis=1)
-            phi = phi + 2.0 * np.pi * np.round((current - phi) / (2.0 * np.pi))
         coef = np.concatenate([coef, tangent, self.Gphi[:, None]], axis=1)
         value = np.concatenate([value, -local[:, 1:3] @ G0[0:3], phi[:, None]], axis=1)
         return coef, value
