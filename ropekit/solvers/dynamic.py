@@ -240,7 +240,7 @@ class DynamicSolver:
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
             step_limit=None if contact is None else contact.step_limit,
             arrived=None if contact is None or not contact.moving else contact.arrived, rates=self._rates,
-            restart=self.problem.begin_newton,
+            restart=self.problem.begin_newton, chords=contact is None,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)

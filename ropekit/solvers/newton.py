@@ -31,6 +31,19 @@ r_k (r_k / r_(k-1))^2. A slender rod's second iterate contracts little and its t
 orders (1,000 groom strands: 3e-5, 5e-6, 1e-12 N), which only the former foresees."""
 
 
+CHORD = 1e-3
+"""Newton takes the next iterate's step with the current tangent (a chord step: the iterate
+needs only its forces) when its Newton residual, predicted as for CONFIDENT from the
+contractions the caller keeps (`rates`), is below the tolerance by more than a chord step's
+expected contraction, CHORD: one chord step then converges too. The tangent of a late iterate
+changes little, and its evaluation costs four times the forces alone. Used where the caller asks
+for it (`chords`: the dynamic solver without contact, whose barrier Hessian changes fast and
+whose Newton is verified quadratic) and from the second iterate on; a chord step that falls
+short is followed by Newton steps with tangents again. On a groom of 200 strands over 1.5 s: 1,003
+tangent evaluations instead of 1,169, with 1,112 iterations instead of 1,106 (a chord step
+contracts by 3e-4 to 2e-3 there; with CHORD = 3e-4, more chord steps fall short: 1,140)."""
+
+
 def line_search(residual_and_tangent: Callable, residual: Callable, system, q: np.ndarray,
                 dq: np.ndarray, norm: float):
     """A safeguarding backtrack: the full Newton step unless it blows the residual up.
@@ -67,6 +80,12 @@ def _predicted(history: list[float], rates: list[float] | None) -> float:
     return np.inf
 
 
+def _forces_only(residual: Callable, tangent=None) -> Callable:
+    """An iterate's evaluation without its own tangent: (residual, `tangent`), where None means
+    that it is evaluated only if Newton needs it after all."""
+    return lambda x: (residual(x), tangent)
+
+
 def _converged(q, history, r, rates):
     """solve_reduced's result; keeps the contractions of this solve in `rates`."""
     if rates is not None:
@@ -99,7 +118,7 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
                   floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None,
-                  rates: list[float] | None = None, restart: Callable | None = None):
+                  rates: list[float] | None = None, restart: Callable | None = None, chords: bool = False):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
@@ -112,7 +131,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     the next tangent exact where a mixed one is asked for and tells whether the last one was
     mixed (Assembler.begin_newton): Newton calls it when an iterate after the first has a
     residual above the first one's (the first may legitimately spike, see line_search), and
-    then evaluates that iterate's tangent again.
+    then evaluates that iterate's tangent again. `chords`: allow chord steps (CHORD; they
+    need `rates` to foresee convergence reliably).
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
@@ -156,8 +176,13 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             free = step_limit(q, dq)
             if free < 1.0:
                 dq = free * dq
-        converging = arrived is None and _predicted(history, rates) < CONFIDENT * target
-        evaluate = (lambda x: (residual(x), None)) if converging else residual_and_tangent
+        predicted = _predicted(history, rates)
+        if arrived is None and predicted < CONFIDENT * target:
+            evaluate = _forces_only(residual)  # the next iterate converges: no tangent there
+        elif chords and len(history) >= 2 and CHORD * predicted < target:
+            evaluate = _forces_only(residual, k)  # a chord step from the next iterate
+        else:
+            evaluate = residual_and_tangent
         if settings.line_search:
             alpha, evaluated, q = line_search(evaluate, residual, system, q, dq, norm)
         else:
