@@ -34,14 +34,17 @@ orders (1,000 groom strands: 3e-5, 5e-6, 1e-12 N), which only the former foresee
 CHORD = 1e-3
 """Newton takes the next iterate's step with the current tangent (a chord step: the iterate
 needs only its forces) when its Newton residual, predicted as for CONFIDENT from the
-contractions the caller keeps (`rates`), is below the tolerance by more than a chord step's
-expected contraction, CHORD: one chord step then converges too. The tangent of a late iterate
+contractions the caller keeps (`rates`), times CHORD, a chord step's expected contraction, is
+below the tolerance: one chord step then converges too. The tangent of a late iterate
 changes little, and its evaluation costs four times the forces alone. Used where the caller asks
 for it (`chords`: the dynamic solver without contact, whose barrier Hessian changes fast and
-whose Newton is verified quadratic) and from the second iterate on; a chord step that falls
-short is followed by Newton steps with tangents again. On a groom of 200 strands over 1.5 s: 1,003
-tangent evaluations instead of 1,169, with 1,112 iterations instead of 1,106 (a chord step
-contracts by 3e-4 to 2e-3 there; with CHORD = 3e-4, more chord steps fall short: 1,140)."""
+whose Newton is verified quadratic) and from the second iterate on, never twice in a row, and
+only while the last residual came out as predicted (_foreseen): in an erratic step a chord
+stalled Newton, and the validation study's groom cut a step at 1/120 s that it had not cut
+before. A chord step that falls short is followed by Newton steps with tangents again. On a
+groom of 200 strands over 1.5 s: 1,033 tangent evaluations instead of 1,169, with 1,109
+iterations instead of 1,106 (a chord step contracts by 3e-4 to 2e-3 there; with CHORD = 3e-4,
+more chord steps fall short)."""
 
 
 def line_search(residual_and_tangent: Callable, residual: Callable, system, q: np.ndarray,
@@ -84,6 +87,13 @@ def _forces_only(residual: Callable, tangent=None) -> Callable:
     """An iterate's evaluation without its own tangent: (residual, `tangent`), where None means
     that it is evaluated only if Newton needs it after all."""
     return lambda x: (residual(x), tangent)
+
+
+def _foreseen(history: list[float], rates: list[float] | None) -> bool:
+    """Whether the last residual came within a factor of ten of its prediction (_predicted):
+    where it did not (an erratic step), no prediction of convergence is trusted for a chord."""
+    expected = _predicted(history[:-1], rates)
+    return bool(np.isfinite(expected) and 0.1 * expected <= history[-1] <= 10.0 * expected)
 
 
 def _converged(q, history, r, rates):
@@ -143,6 +153,7 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     history: list[float] = []
     scale = None
     evaluated = None
+    chord = False  # whether the step just taken was a chord step: never two in a row
     for it in range(settings.max_iterations + 1):
         r, k = evaluated if evaluated is not None else residual_and_tangent(q)
         rr = system.project(r)
@@ -179,10 +190,13 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         predicted = _predicted(history, rates)
         if arrived is None and predicted < CONFIDENT * target:
             evaluate = _forces_only(residual)  # the next iterate converges: no tangent there
-        elif chords and len(history) >= 2 and CHORD * predicted < target:
+            chord = False
+        elif chords and len(history) >= 2 and not chord and CHORD * predicted < target and _foreseen(history, rates):
             evaluate = _forces_only(residual, k)  # a chord step from the next iterate
+            chord = True
         else:
             evaluate = residual_and_tangent
+            chord = False
         if settings.line_search:
             alpha, evaluated, q = line_search(evaluate, residual, system, q, dq, norm)
         else:
