@@ -191,7 +191,8 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
         if arrived is None and predicted < CONFIDENT * target:
             evaluate = _forces_only(residual)  # the next iterate converges: no tangent there
             chord = False
-        elif chords and len(history) >= 2 and not chord and CHORD * predicted < target and _foreseen(history, rates):
+        elif (chords and len(history) >= 2 and not chord and CHORD * predicted < target
+              and _foreseen(history, rates)):
             evaluate = _forces_only(residual, k)  # a chord step from the next iterate
             chord = True
         else:

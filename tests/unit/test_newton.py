@@ -75,8 +75,8 @@ def test_chord_steps_finish_a_solve_that_allows_them():
     SOURCE: the exact root of q^3 + q = b (Cardano), against which both solves are checked.
     TOLERANCE: the solver's own, 1e-9 of |b| (the sixth iterate's predicted residual is below
     it by more than CHORD, and above CONFIDENT's share of it): the root's error is at most the
-    residual, as dr/dq = 3 q^2 + 1 >= 1. The chord solve may take one more
-    iteration than the Newton one (a chord step that falls short)."""
+    residual, as dr/dq = 3 q^2 + 1 >= 1. The chord solve may take one more iteration than the
+    Newton one (a chord step that falls short)."""
     calls = {}
     q_newton, newton = _solve(calls, tolerance=1e-9, rates=[])
     assert calls["tangent"] == newton["iterations"]  # Newton throughout
