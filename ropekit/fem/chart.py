@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from ._kernels import roll_rate_jet
-from .element import PARALLEL_ELEMENTS, _c2
+from .element import PARALLEL_ELEMENTS, conversion_angle
 from .shape import G0
 
 CHARTS = ("adaptive", "euler321")
@@ -124,13 +124,7 @@ def _conversions(a, p_from, p_to, out):
     numpy's temporaries)."""
     c_from, c_to = np.empty(3), np.empty(3)
     for i in range(a.shape[0]):
-        _c2(p_from[i], a[i], c_from)
-        _c2(p_to[i], a[i], c_to)
-        size = np.sqrt(a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1] + a[i, 2] * a[i, 2])
-        cross = ((c_to[1] * c_from[2] - c_to[2] * c_from[1]) * a[i, 0]
-                 + (c_to[2] * c_from[0] - c_to[0] * c_from[2]) * a[i, 1]
-                 + (c_to[0] * c_from[1] - c_to[1] * c_from[0]) * a[i, 2]) / size
-        out[i] = np.arctan2(cross, c_to[0] * c_from[0] + c_to[1] * c_from[1] + c_to[2] * c_from[2])
+        out[i] = conversion_angle(a[i], p_from[i], p_to[i], c_from, c_to)
 
 
 @njit(cache=True, nogil=True)

@@ -40,6 +40,19 @@ def _c2(p, a, out):
     out[2] /= m
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def conversion_angle(a, p_from, p_to, c_from, c_to):
+    """chart.conversion at one tangent a (3,): the angle about a that turns c2(p_to) onto
+    c2(p_from), with c_from and c_to (3,) written as those two axes."""
+    _c2(p_from, a, c_from)
+    _c2(p_to, a, c_to)
+    size = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    cross = ((c_to[1] * c_from[2] - c_to[2] * c_from[1]) * a[0]
+             + (c_to[2] * c_from[0] - c_to[0] * c_from[2]) * a[1]
+             + (c_to[0] * c_from[1] - c_to[1] * c_from[0]) * a[2]) / size
+    return np.arctan2(cross, c_to[0] * c_from[0] + c_to[1] * c_from[1] + c_to[2] * c_from[2])
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw_a, w_b, dw_b):
     """delta of chart.conversion at the element's end tangent, its gradient u (14,) and Hessian
@@ -52,13 +65,7 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
             acc += op[i, j] * qe[j]
         a[i] = acc
     a[0] += 1.0
-    _c2(p_node, a, c_from)
-    _c2(p_elem, a, c_to)
-    n = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-    cross = ((c_to[1] * c_from[2] - c_to[2] * c_from[1]) * a[0]
-             + (c_to[2] * c_from[0] - c_to[0] * c_from[2]) * a[1]
-             + (c_to[0] * c_from[1] - c_to[1] * c_from[0]) * a[2]) / n
-    dot = c_to[0] * c_from[0] + c_to[1] * c_from[1] + c_to[2] * c_from[2]
+    delta = conversion_angle(a, p_node, p_elem, c_from, c_to)
     # d delta = (w(p_node) - w(p_elem)) . da: the roll of the section is the same in both charts
     roll_rate_jet(a, p_node, w_a, dw_a)
     roll_rate_jet(a, p_elem, w_b, dw_b)
@@ -70,7 +77,7 @@ def _end_conversion(e, end_tangent, qe, p_node, p_elem, u, hd, scratch3, w_a, dw
     for i in range(3):
         for m in range(3):
             hd[i, m] = 0.5 * (dw_a[i, m] - dw_b[i, m] + dw_a[m, i] - dw_b[m, i])
-    return np.arctan2(cross, dot)
+    return delta
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

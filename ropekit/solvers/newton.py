@@ -188,16 +188,15 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
             if free < 1.0:
                 dq = free * dq
         predicted = _predicted(history, rates)
-        if arrived is None and predicted < CONFIDENT * target:
+        converging = arrived is None and predicted < CONFIDENT * target
+        chord = (not converging and chords and len(history) >= 2 and not chord
+                 and CHORD * predicted < target and _foreseen(history, rates))
+        if converging:
             evaluate = _forces_only(residual)  # the next iterate converges: no tangent there
-            chord = False
-        elif (chords and len(history) >= 2 and not chord and CHORD * predicted < target
-              and _foreseen(history, rates)):
+        elif chord:
             evaluate = _forces_only(residual, k)  # a chord step from the next iterate
-            chord = True
         else:
             evaluate = residual_and_tangent
-            chord = False
         if settings.line_search:
             alpha, evaluated, q = line_search(evaluate, residual, system, q, dq, norm)
         else:
