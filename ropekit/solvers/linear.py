@@ -16,10 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
-import scipy.sparse.linalg as spla
 from numba import njit, prange
-from scipy.linalg import lapack
 
 from ..fem.blocks import MAX_BANDWIDTH, PARALLEL_BLOCKS, BlockMatrix, ReducedOperator
 
@@ -39,6 +36,8 @@ def solve_banded(ab: np.ndarray, lower: int, upper: int, rhs: np.ndarray) -> np.
     """x with A x = rhs for A in LAPACK banded layout (lower + upper + 1, n); LU with partial
     pivoting (LAPACK gbsv, called directly: the scipy wrapper's checks cost more than the solve
     for small rods). Raises np.linalg.LinAlgError when A is singular."""
+    from scipy.linalg import lapack  # on use, like csgraph and spla below: rods' solves need none of them
+
     n = ab.shape[1]
     work = np.zeros((2 * lower + upper + 1, n), order="F")
     work[lower:] = ab
@@ -285,6 +284,9 @@ def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
     x = _ldl_solve(csr, rhs)
     if x is not None:
         return x
+    import scipy.sparse.csgraph as csgraph
+    import scipy.sparse.linalg as spla
+
     perm = csgraph.reverse_cuthill_mckee(csr, symmetric_mode=False)
     permuted = csr[perm][:, perm].tocoo()
     lower, upper = _bandwidths(permuted)

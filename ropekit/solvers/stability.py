@@ -13,9 +13,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import scipy.sparse.linalg as spla
 from numba import njit
-from scipy.linalg import lapack
 
 from ..constraints import reduce
 from ..fem.blocks import BlockMatrix
@@ -65,13 +63,18 @@ def _symmetric_band(ab: np.ndarray, b: int) -> np.ndarray:
     return out
 
 
-def _nearest_banded(sym: np.ndarray, b: int, count: int) -> np.ndarray:
+def _nearest_banded(sym: np.ndarray, b: int, count: int) -> np.ndarray | None:
+    """The `count` eigenvalues nearest zero of the banded symmetric matrix, by shift-invert
+    Lanczos; None where it is exactly singular or Lanczos fails."""
+    import scipy.sparse.linalg as spla  # on use: an analysis that asks for no eigenvalues needs none
+    from scipy.linalg import lapack
+
     m = sym.shape[1]
     work = np.zeros((3 * b + 1, m), order="F")
     work[b:] = sym
     lu, piv, info = lapack.dgbtrf(work, b, b)
     if info != 0:
-        raise np.linalg.LinAlgError("singular reduced tangent")
+        return None
 
     def inverse(x):
         return lapack.dgbtrs(lu, b, b, x, piv)[0]
@@ -81,8 +84,11 @@ def _nearest_banded(sym: np.ndarray, b: int, count: int) -> np.ndarray:
     # a few more than asked, from a generic start (a symmetric one would miss one of a pair of
     # equal eigenvalues, as a round rod's two bending planes give)
     extra = min(count + 2, m - 2)
-    values = spla.eigsh(dummy, k=extra, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
-                        tol=1e-10, v0=np.random.default_rng(0).standard_normal(m))
+    try:
+        values = spla.eigsh(dummy, k=extra, sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
+                            tol=1e-10, v0=np.random.default_rng(0).standard_normal(m))
+    except (np.linalg.LinAlgError, spla.ArpackError, spla.ArpackNoConvergence):
+        return None
     return np.sort(values[np.argsort(np.abs(values))[:count]])
 
 
@@ -99,10 +105,10 @@ def reduced_stability(k: BlockMatrix, basis, element_dofs: np.ndarray, count: in
         if negative >= 0:
             if count == 0:
                 return Stability(negative, np.zeros(0))
-            try:
-                return Stability(negative, _nearest_banded(sym, b, count))
-            except (np.linalg.LinAlgError, spla.ArpackError, spla.ArpackNoConvergence):
-                pass  # exactly singular, or Lanczos failed: the dense path below
+            nearest = _nearest_banded(sym, b, count)
+            if nearest is not None:
+                return Stability(negative, nearest)
+            # exactly singular, or Lanczos failed: the dense path below
     kr = (basis.T @ k.tocsr() @ basis).toarray()
     values = np.linalg.eigvalsh(0.5 * (kr + kr.T))
     nearest = values[np.sort(np.argsort(np.abs(values))[: min(count, m)])]
