@@ -389,10 +389,11 @@ class ReducedOperator:
         """(column_ptr, element_ptr, element_order) of `chains` for this basis and mesh."""
         return chains(*self._columns, self.m)
 
-    def reduce_upper(self, matrix: BlockMatrix) -> np.ndarray:
+    def reduce_upper(self, matrix: BlockMatrix, out: np.ndarray | None = None) -> np.ndarray:
         """The upper band of a symmetric Z^T A Z of element blocks only (no extra entries),
-        column by column: (m, upper + 1), column j's rows j - upper to j in row j."""
-        ab = np.empty((self.m, self.upper + 1))  # every chain's columns zeroed by the kernel
+        column by column: (m, upper + 1), column j's rows j - upper to j in row j; into `out`
+        if given."""
+        ab = np.empty((self.m, self.upper + 1)) if out is None else out  # every chain's columns zeroed by the kernel
         column_ptr, element_ptr, order = self.chains
         kernel = _reduce_chains_parallel if len(order) >= PARALLEL_BLOCKS else _reduce_chains_serial
         kernel(_terms(matrix), matrix.dofs, self.indptr, self.indices, self.data, self.upper, column_ptr, element_ptr,

@@ -137,6 +137,7 @@ class DynamicSolver:
         self._energy_scale = total_mass * float(np.linalg.norm(model.gravity)) * self._length
         self.carrier = model.constraint_system.carrier
         self._rates: list[float] = []  # Newton's contractions in the last step (newton.CONFIDENT)
+        self._workspace = linear.Workspace()  # the steps' linear solves reuse its arrays
 
     # ---------------------------------------------------------------- energies
     def _gravity_offset(self) -> float:
@@ -240,7 +241,7 @@ class DynamicSolver:
             element_dofs=self.model.mesh.element_dofs, floor=self.floor,
             step_limit=None if contact is None else contact.step_limit,
             arrived=None if contact is None or not contact.moving else contact.arrived, rates=self._rates,
-            restart=self.problem.begin_newton, chords=contact is None,
+            restart=self.problem.begin_newton, chords=contact is None, workspace=self._workspace,
         )
         a1, v1 = kinematics(q1)
         v1, a1 = self.model.constraint_system.consistent_rates(q1, v1, a1, t1, chart)

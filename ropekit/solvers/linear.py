@@ -50,11 +50,10 @@ def solve_banded(ab: np.ndarray, lower: int, upper: int, rhs: np.ndarray) -> np.
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(abt, u, c0, c1, b, x):
-    """Solve the block of columns c0 to c1 of A x = b (b, x: (n, k), k right-hand sides) in place
-    by banded Cholesky A = U^T U: abt (n, u + 1) holds column j's upper band, A[i, j] at
-    abt[j, u + i - j] for j - u <= i <= j, and is overwritten by U. False (and x undefined) when
-    the block is not positive definite."""
+def _cholesky_factor(abt, u, c0, c1):
+    """Factor the block of columns c0 to c1 of A = U^T U in place by banded Cholesky: abt
+    (n, u + 1) holds column j's upper band, A[i, j] at abt[j, u + i - j] for j - u <= i <= j,
+    and is overwritten by U. False when the block is not positive definite."""
     for j in range(c0, c1):
         i0 = max(c0, j - u)
         for i in range(i0, j + 1):
@@ -67,6 +66,13 @@ def _cholesky_solve(abt, u, c0, c1, b, x):
                 abt[j, u] = np.sqrt(s)
             else:
                 return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _triangular_solve(abt, u, c0, c1, b, x):
+    """x = A^-1 b on the block of columns c0 to c1 (b, x: (n, k), k right-hand sides) from its
+    factor U in abt (_cholesky_factor): U^T y = b, then U x = y."""
     for r in range(b.shape[1]):
         for j in range(c0, c1):  # U^T y = b
             s = b[j, r]
@@ -78,7 +84,6 @@ def _cholesky_solve(abt, u, c0, c1, b, x):
             for k in range(j + 1, min(c1, j + u + 1)):
                 s -= abt[k, u + j - k] * x[k, r]
             x[j, r] = s / abt[j, u]
-    return True
 
 
 LANES = 16
@@ -86,19 +91,15 @@ LANES = 16
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_lanes(abt, u, starts, n, b, x, ok, a, y, s, bad):
-    """_cholesky_solve for the LANES chains of n columns starting at starts[0:LANES], the same
-    operations in the same order for each (the same results to the bit), with the chains as the
-    innermost index of the work arrays a (n, u + 1, LANES), y (n, k, LANES), s and bad (LANES,),
-    so that every loop over them is one vector loop."""
-    k_rhs = b.shape[1]
+def _cholesky_lanes(abt, u, starts, n, a, s, bad):
+    """_cholesky_factor for the LANES chains of n columns starting at starts[0:LANES], the same
+    operations in the same order for each (the same factors to the bit), into a (n, u + 1,
+    LANES) with the chains innermost, so that every loop over them is one vector loop; bad[lane]
+    where that chain is not positive definite (its factor is then undefined)."""
     for j in range(n):
         for t in range(u + 1):
             for lane in range(LANES):
                 a[j, t, lane] = abt[starts[lane] + j, t]
-        for r in range(k_rhs):
-            for lane in range(LANES):
-                y[j, r, lane] = b[starts[lane] + j, r]
     bad[:] = False
     for j in range(n):
         i0 = max(0, j - u)
@@ -118,6 +119,17 @@ def _cholesky_lanes(abt, u, starts, n, b, x, ok, a, y, s, bad):
                     else:  # this chain is not positive definite; the others go on
                         bad[lane] = True
                         a[j, u, lane] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _triangular_lanes(a, u, starts, n, b, x, y, s):
+    """_triangular_solve for the LANES chains of _cholesky_lanes from their factors a, with the
+    right-hand sides gathered into y (n, k, LANES)."""
+    k_rhs = b.shape[1]
+    for j in range(n):
+        for r in range(k_rhs):
+            for lane in range(LANES):
+                y[j, r, lane] = b[starts[lane] + j, r]
     for r in range(k_rhs):
         for j in range(n):  # U^T y = b
             for lane in range(LANES):
@@ -139,28 +151,39 @@ def _cholesky_lanes(abt, u, starts, n, b, x, ok, a, y, s, bad):
         for j in range(n):
             for r in range(k_rhs):
                 x[starts[lane] + j, r] = y[j, r, lane]
-        ok[lane] = not bad[lane]
 
 
 @njit(cache=True, parallel=True)
-def _cholesky_chains(abt, u, column_ptr, groups, single, b, x, ok):
+def _cholesky_chains(abt, u, column_ptr, groups, single, offsets, factors, b, x, ok, factor):
     """Chains LANES at a time from each of `groups` (the first of LANES consecutive chains of one
-    length), then the `single` ones alone, on every core."""
+    length), their factors in factors[offsets[g]:offsets[g + 1]], then the `single` ones alone,
+    their factors in abt, on every core; each factored first where `factor`, then solved."""
     for g in prange(groups.size):
         c = groups[g]
         n = column_ptr[c + 1] - column_ptr[c]
-        a, y = np.empty((n, u + 1, LANES)), np.empty((n, b.shape[1], LANES))
-        _cholesky_lanes(abt, u, column_ptr[c:c + LANES], n, b, x, ok[c:c + LANES], a, y, np.empty(LANES),
-                        np.empty(LANES, dtype=np.bool_))
+        a = factors[offsets[g]:offsets[g + 1]].reshape((n, u + 1, LANES))
+        s = np.empty(LANES)
+        if factor:
+            bad = np.empty(LANES, dtype=np.bool_)
+            _cholesky_lanes(abt, u, column_ptr[c:c + LANES], n, a, s, bad)
+            for lane in range(LANES):
+                ok[c + lane] = not bad[lane]
+        _triangular_lanes(a, u, column_ptr[c:c + LANES], n, b, x, np.empty((n, b.shape[1], LANES)), s)
     for i in prange(single.size):
         c = single[i]
-        ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
+        if factor:
+            ok[c] = _cholesky_factor(abt, u, column_ptr[c], column_ptr[c + 1])
+        if ok[c]:
+            _triangular_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
 
 
 @njit(cache=True)
-def _cholesky_chains_serial(abt, u, column_ptr, b, x, ok):
+def _cholesky_chains_serial(abt, u, column_ptr, b, x, ok, factor):
     for c in range(column_ptr.size - 1):
-        ok[c] = _cholesky_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
+        if factor:
+            ok[c] = _cholesky_factor(abt, u, column_ptr[c], column_ptr[c + 1])
+        if ok[c]:
+            _triangular_solve(abt, u, column_ptr[c], column_ptr[c + 1], b, x)
 
 
 def lane_groups(column_ptr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -180,24 +203,66 @@ PARALLEL_UNKNOWNS = 7 * PARALLEL_BLOCKS
 """From this many unknowns in several chains on, the chains are factored on every core."""
 
 
+class Workspace:
+    """Arrays that a solver's successive solves reuse instead of allocating them: a groom's band
+    and its factors are 10 MB each, and allocated anew at every Newton iteration their pages
+    were faulted in again (2,800 page faults and 2 ms a step, 1,000 strands). One user at a
+    time: a solver passes its own to each step's ReducedSystem."""
+
+    def __init__(self) -> None:
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def array(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        """The array `name` of this shape (uninitialized; the last one of that name if it fits)."""
+        a = self._arrays.get(name)
+        if a is None or a.shape != shape:
+            a = self._arrays[name] = np.empty(shape)
+        return a
+
+
+class BandedCholesky:
+    """A = U^T U for a symmetric A given by its upper band column by column, abt (n, upper + 1)
+    with A[i, j] at abt[j, upper + i - j] (overwritten), by banded Cholesky (a quarter of the
+    LU's work): the independent diagonal blocks starting at column_ptr (default: one block),
+    e.g. a groom's strands, in parallel, those of one size LANES at a time. The first solve
+    factors; later ones reuse the factor (Newton's chord steps: two triangular solves instead of
+    a reduction and a factorization). The lane groups' factors go into `workspace` if given."""
+
+    def __init__(self, abt: np.ndarray, upper: int, column_ptr: np.ndarray | None = None,
+                 workspace: Workspace | None = None) -> None:
+        n = abt.shape[0]
+        self.abt, self.upper = abt, upper
+        self.column_ptr = np.array([0, n], dtype=np.int64) if column_ptr is None else column_ptr
+        self.ok = np.empty(self.column_ptr.size - 1, dtype=np.bool_)
+        self.factored = False
+        self.parallel = self.column_ptr.size > 2 and n >= PARALLEL_UNKNOWNS
+        if self.parallel:
+            self.groups, self.single = lane_groups(self.column_ptr)
+            sizes = (self.column_ptr[self.groups + 1] - self.column_ptr[self.groups]) * (upper + 1) * LANES
+            self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+            shape = (int(self.offsets[-1]),)  # the lane groups' factors, chains innermost
+            self.factors = np.empty(shape) if workspace is None else workspace.array("lane_factors", shape)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray | None:
+        """x with A x = rhs (n,) or (n, k); None when A is not positive definite."""
+        if self.factored and not self.ok.all():
+            return None
+        b = np.ascontiguousarray(rhs, dtype=float).reshape(self.abt.shape[0], -1)
+        x = np.empty_like(b)
+        factor, self.factored = not self.factored, True
+        if self.parallel:
+            _cholesky_chains(self.abt, self.upper, self.column_ptr, self.groups, self.single, self.offsets,
+                             self.factors, b, x, self.ok, factor)
+        else:
+            _cholesky_chains_serial(self.abt, self.upper, self.column_ptr, b, x, self.ok, factor)
+        return x.reshape(np.shape(rhs)) if self.ok.all() else None
+
+
 def solve_banded_spd(abt: np.ndarray, upper: int, rhs: np.ndarray,
                      column_ptr: np.ndarray | None = None) -> np.ndarray | None:
-    """x with A x = rhs (n,) or (n, k) for a symmetric A given by its upper band column by
-    column, abt (n, upper + 1) with A[i, j] at abt[j, upper + i - j], by banded Cholesky (a
-    quarter of the LU's work); the independent diagonal blocks starting at column_ptr (default:
-    one block), e.g. a groom's strands, in parallel, those of one size LANES at a time. None
-    when A is not positive definite. abt may be overwritten."""
-    n = abt.shape[0]
-    if column_ptr is None:
-        column_ptr = np.array([0, n], dtype=np.int64)
-    b = np.ascontiguousarray(rhs, dtype=float).reshape(n, -1)
-    x = np.empty_like(b)
-    ok = np.empty(column_ptr.size - 1, dtype=np.bool_)
-    if column_ptr.size > 2 and n >= PARALLEL_UNKNOWNS:
-        _cholesky_chains(abt, upper, column_ptr, *lane_groups(column_ptr), b, x, ok)
-    else:
-        _cholesky_chains_serial(abt, upper, column_ptr, b, x, ok)
-    return x.reshape(np.shape(rhs)) if ok.all() else None
+    """x with A x = rhs (n,) or (n, k) by BandedCholesky(abt, upper, column_ptr); None when A is
+    not positive definite. abt is overwritten."""
+    return BandedCholesky(abt, upper, column_ptr).solve(rhs)
 
 
 LDL_RESIDUAL = 1e-10
@@ -299,13 +364,17 @@ def solve(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
 
 class ReducedSystem:
     """Solves Z^T A Z y = b for one constraint basis Z, with A a BlockMatrix or a sparse matrix:
-    straight from the element blocks into a banded LU when the reduced matrix is narrow, through
-    scipy.sparse otherwise."""
+    straight from the element blocks into a banded Cholesky or LU when the reduced matrix is
+    narrow, through scipy.sparse otherwise. A BlockMatrix solved again (the same object: a
+    chord step of Newton's) reuses its Cholesky factor. With a `workspace`, the band and its
+    factors are kept in its arrays."""
 
-    def __init__(self, basis: sp.csr_matrix, element_dofs: np.ndarray) -> None:
+    def __init__(self, basis: sp.csr_matrix, element_dofs: np.ndarray, workspace: Workspace | None = None) -> None:
         self.basis = basis
         self.operator = ReducedOperator(basis, element_dofs)
         self._zt = None
+        self._workspace = workspace
+        self._cholesky: tuple[BlockMatrix, BandedCholesky] | None = None  # the last one, and its matrix
 
     def project(self, r: np.ndarray) -> np.ndarray:
         """Z^T r."""
@@ -324,7 +393,12 @@ class ReducedSystem:
             # as extra entries. A symmetric tangent is positive definite in most dynamic steps
             # and away from buckling, and then Cholesky solves it, chain by chain; else the LU does.
             if matrix.extra is None and op.lower == op.upper:
-                x = solve_banded_spd(op.reduce_upper(matrix), op.upper, rhs, op.chains[0])
+                # the same matrix again (a chord step of Newton's) is solved with its factor
+                if self._cholesky is None or self._cholesky[0] is not matrix:
+                    ws = self._workspace
+                    band = op.reduce_upper(matrix, None if ws is None else ws.array("band", (op.m, op.upper + 1)))
+                    self._cholesky = (matrix, BandedCholesky(band, op.upper, op.chains[0], ws))
+                x = self._cholesky[1].solve(rhs)
                 if x is not None:
                     return x
             return solve_banded(op.reduce_banded(matrix), op.lower, op.upper, rhs)

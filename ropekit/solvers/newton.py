@@ -128,7 +128,8 @@ def _guarded(evaluate: Callable, where: str) -> Callable:
 def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction: Reduction,
                   q: np.ndarray, settings, load_norm: Callable, where: str, element_dofs: np.ndarray,
                   floor: float = 0.0, step_limit: Callable | None = None, arrived: Callable | None = None,
-                  rates: list[float] | None = None, restart: Callable | None = None, chords: bool = False):
+                  rates: list[float] | None = None, restart: Callable | None = None, chords: bool = False,
+                  workspace: linear.Workspace | None = None):
     """Newton from q (projected onto the constraints) until the reduced residual is below
     `settings.residual_tolerance` times the load scale, or the increment is at round-off.
 
@@ -142,13 +143,14 @@ def solve_reduced(residual_and_tangent: Callable, residual: Callable, reduction:
     mixed (Assembler.begin_newton): Newton calls it when an iterate after the first has a
     residual above the first one's (the first may legitimately spike, see line_search), and
     then evaluates that iterate's tangent again. `chords`: allow chord steps (CHORD; they
-    need `rates` to foresee convergence reliably).
+    need `rates` to foresee convergence reliably). `workspace`: the caller's arrays for the
+    linear solves (linear.Workspace).
     Returns (q, {"iterations", "residuals", "residual_vector"}) — the last is the full residual
     at q, nonzero only where supports act — or raises ConvergenceError naming `where`.
     """
     residual_and_tangent = _guarded(residual_and_tangent, where)
     residual = _guarded(residual, where)
-    system = linear.ReducedSystem(reduction.basis, element_dofs)
+    system = linear.ReducedSystem(reduction.basis, element_dofs, workspace)
     q = reduction.particular + system.expand(system.project(q - reduction.particular))
     history: list[float] = []
     scale = None

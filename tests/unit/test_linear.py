@@ -10,8 +10,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ropekit.fem.blocks import BlockMatrix
-from ropekit.solvers.linear import (PARALLEL_UNKNOWNS, ReducedSystem, _ldl_solve, lane_groups, solve, solve_banded,
-                                    solve_banded_spd)
+from ropekit.solvers.linear import (PARALLEL_UNKNOWNS, BandedCholesky, ReducedSystem, Workspace, _ldl_solve,
+                                    lane_groups, solve, solve_banded, solve_banded_spd)
 
 
 def _chain_blocks(elements: int, shift: float, seed: int = 0) -> BlockMatrix:
@@ -88,6 +88,48 @@ def test_chains_of_one_length_go_lanes_at_a_time_with_the_same_results_to_the_bi
         assert np.array_equal(x[a:b], solve_banded_spd(_upper_columns(block, 13), 13, rhs[a:b]))
     dense[columns[20]:columns[21], columns[20]:columns[21]] = _chain_blocks(8, -1.0, seed=3).tocsr().toarray()
     assert solve_banded_spd(_upper_columns(dense, 13), 13, rhs, columns) is None
+
+
+def test_a_kept_factor_solves_new_right_hand_sides_as_a_new_factorization_does():
+    """A chord step's solve: BandedCholesky's second solve reuses its factor and gives, to the
+    bit, what factoring again gives, on the lanes of the parallel path (48 chains of 8 elements
+    and 5 of 6) and on the serial one; a band found indefinite stays declined."""
+    sizes = [8] * 48 + [6] * 5
+    blocks = [_chain_blocks(e, 1.0, seed=s).tocsr().toarray() for s, e in enumerate(sizes)]
+    columns = np.concatenate([[0], np.cumsum([len(b) for b in blocks])])
+    dense = np.zeros((columns[-1], columns[-1]))
+    for a, b, block in zip(columns[:-1], columns[1:], blocks):
+        dense[a:b, a:b] = block
+    rng = np.random.default_rng(10)
+    for chains in (columns, None):  # lanes and singles in parallel; one chain, serially
+        band = _upper_columns(dense, 13)
+        factor = BandedCholesky(band.copy(), 13, chains, Workspace())
+        assert factor.parallel == (chains is not None)
+        first = factor.solve(rng.normal(size=columns[-1]))
+        assert first is not None
+        rhs = rng.normal(size=(columns[-1], 2))
+        assert np.array_equal(factor.solve(rhs), solve_banded_spd(band.copy(), 13, rhs, chains))
+    dense[columns[20]:columns[21], columns[20]:columns[21]] = _chain_blocks(8, -1.0, seed=3).tocsr().toarray()
+    factor = BandedCholesky(_upper_columns(dense, 13), 13, columns)
+    assert factor.solve(np.ones(columns[-1])) is None and factor.solve(np.ones(columns[-1])) is None
+
+
+def test_reduced_system_factors_a_matrix_solved_again_once():
+    """Newton's chord steps solve with the tangent of the step before: the same BlockMatrix
+    object is reduced and factored once, a new one again (counted), and both solves match the
+    dense solution."""
+    k = _chain_blocks(40, 1.0, seed=11)
+    system = ReducedSystem(sp.identity(k.shape[0], format="csr"), k.dofs, Workspace())
+    factored = []
+    reduce_upper = system.operator.reduce_upper
+    system.operator.reduce_upper = lambda m, out=None: factored.append(m) or reduce_upper(m, out)
+    rng = np.random.default_rng(12)
+    for matrix in (k, k, _chain_blocks(40, 2.0, seed=11), k):
+        rhs = rng.normal(size=k.shape[0])
+        expected = np.linalg.solve(matrix.tocsr().toarray(), rhs)
+        x = system.solve(matrix, rhs)
+        assert np.linalg.norm(x - expected) <= 1e-10 * np.linalg.norm(expected)
+    assert len(factored) == 3 and factored[0] is factored[2] is k
 
 
 def test_cholesky_declines_an_indefinite_band():
