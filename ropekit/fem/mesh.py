@@ -12,6 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..model.curves import evaluate_centerlines
 from .shape import G0, gauss, point_operator
 
 QUADRATURE_ORDER = 5
@@ -160,8 +161,9 @@ class Mesh:
         k, dk = np.empty((n, 3)), np.empty((n, 3))
         rod_of = self.element_rod[element]
         order = np.argsort(rod_of, kind="stable")
-        for sel in np.split(order, np.flatnonzero(np.diff(rod_of[order])) + 1) if n else ():
-            c = self.model.rods[rod_of[sel[0]]].centerline.evaluate(s[sel])
+        selections = np.split(order, np.flatnonzero(np.diff(rod_of[order])) + 1) if n else []
+        centerlines = [self.model.rods[rod_of[sel[0]]].centerline for sel in selections]
+        for sel, c in zip(selections, evaluate_centerlines(centerlines, [s[sel] for sel in selections])):
             positions[sel], frames[sel], k[sel], dk[sel] = c
         g, h = point_operator(xi, self.element_length[element], k, dk)
         return Points(element, xi, s, g, h, positions, frames, k, self.element_dofs[element])

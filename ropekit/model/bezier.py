@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ModelError
-from .centerline import Curve
+from .centerline import Curve, arc_quadrature
 
 CORNER_TOLERANCE = 1e-3
 """Largest angle [rad] between the tangents on the two sides of a segment boundary."""
@@ -41,7 +41,7 @@ class BezierCurve(Curve):
             raise ModelError("the Bezier chain has a segment of zero length: the centerline is degenerate")
         _check_smooth(control, self.is_closed)
         t = np.arange(control.shape[1] + 1, dtype=float)  # one unit of parameter per segment
-        self._parametrize(BPoly(control, t), t, pts)
+        self._parametrize(BPoly(control, t), arc_quadrature(t), pts)
 
 
 def _check_smooth(control: np.ndarray, closed: bool) -> None:

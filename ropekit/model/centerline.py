@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -48,6 +48,32 @@ def _normal_to(axis: np.ndarray, up: np.ndarray, name: str) -> np.ndarray:
     return z / n
 
 
+def _rolled(section_roll: float, r: np.ndarray, t0: np.ndarray, k: np.ndarray, dk: np.ndarray) -> CurvePoints:
+    """A centerline's points with its section turned by `section_roll` [rad] about ix."""
+    if section_roll:
+        c, sn = math.cos(section_roll), math.sin(section_roll)
+        t0 = t0.copy()
+        iy, iz = t0[:, 1].copy(), t0[:, 2].copy()
+        t0[:, 1], t0[:, 2] = c * iy + sn * iz, -sn * iy + c * iz
+        # the Darboux vector is unchanged; only its components along iy, iz turn
+        k, dk = k.copy(), dk.copy()
+        for arr in (k, dk):
+            y, z = arr[:, 1].copy(), arr[:, 2].copy()
+            arr[:, 1], arr[:, 2] = c * y + sn * z, -sn * y + c * z
+    return CurvePoints(r, t0, k, dk)
+
+
+def _curvatures(frames: np.ndarray, h) -> np.ndarray:
+    """k (n, 3) from the frames (3, n, 3, 3) at s, s + h and s - h (Eq. 2a by central
+    differences); h a step [m] or one per point (n,)."""
+    f, fp, fm = frames
+    d = (fp - fm) / (2.0 * np.asarray(h))[..., None, None]  # d/ds of rows ix, iy, iz
+    k1 = np.einsum("ij,ij->i", d[:, 1], f[:, 2])
+    k2 = -np.einsum("ij,ij->i", d[:, 0], f[:, 2])
+    k3 = np.einsum("ij,ij->i", d[:, 0], f[:, 1])
+    return np.stack([k1, k2, k3], axis=1)
+
+
 @dataclass(frozen=True, eq=False)
 class Centerline:
     """Base class: subclasses give `length`, `closed` and `_evaluate(s)` before the roll."""
@@ -59,18 +85,7 @@ class Centerline:
 
     def evaluate(self, s) -> CurvePoints:
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        r, t0, k, dk = self._evaluate(s)
-        if self.section_roll:
-            c, sn = math.cos(self.section_roll), math.sin(self.section_roll)
-            t0 = t0.copy()
-            iy, iz = t0[:, 1].copy(), t0[:, 2].copy()
-            t0[:, 1], t0[:, 2] = c * iy + sn * iz, -sn * iy + c * iz
-            # the Darboux vector is unchanged; only its components along iy, iz turn
-            k, dk = k.copy(), dk.copy()
-            for arr in (k, dk):
-                y, z = arr[:, 1].copy(), arr[:, 2].copy()
-                arr[:, 1], arr[:, 2] = c * y + sn * z, -sn * y + c * z
-        return CurvePoints(r, t0, k, dk)
+        return _rolled(self.section_roll, *self._evaluate(s))
 
     def _evaluate(self, s: np.ndarray):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -201,6 +216,47 @@ class Helix(Centerline):
         return r, frames, k, np.zeros_like(k)
 
 
+GAUSS_8 = np.polynomial.legendre.leggauss(8)
+"""8-point Gauss-Legendre points and weights on [-1, 1], for a curve's arc length."""
+
+
+def arc_quadrature(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where a curve's arc length s(t) is integrated: 8-point Gauss on 32 sub-intervals per
+    segment of its breakpoints t. Returns the sub-interval ends (m,), the Gauss points
+    (m - 1, 8) and the sub-intervals' half widths (m - 1,)."""
+    sub = np.linspace(t[0], t[-1], 32 * (len(t) - 1) + 1)
+    mid, half = 0.5 * (sub[1:] + sub[:-1]), 0.5 * np.diff(sub)
+    return sub, mid[:, None] + half[:, None] * GAUSS_8[0], half
+
+
+def _hermite(x: np.ndarray, y: np.ndarray, dydx: np.ndarray):
+    """The cubic Hermite interpolant of values y and slopes dydx at increasing x (n,), as a
+    scipy PPoly: CubicHermiteSpline's coefficients, without its checks of the input (a fifth
+    of a groom strand's construction)."""
+    from scipy.interpolate import PPoly
+
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    t = (dydx[:-1] + dydx[1:] - 2 * slope) / dx
+    return PPoly.construct_fast(np.stack((t / dx, (slope - dydx[:-1]) / dx - t, dydx[:-1], y[:-1])), x)
+
+
+def _spline_points(points, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A curve's points (the first repeated at the end when closed) and their chord-length
+    parameters, checked."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
+        raise ModelError("curve points must be a list of at least two [x, y, z] points")
+    if closed:
+        pts = np.vstack([pts, pts[:1]])
+    chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    if np.any(chords <= 1e-12 * max(chords.max(), 1e-300)):
+        raise ModelError("curve has repeated consecutive points: the centerline is degenerate")
+    if closed and len(pts) < 4:
+        raise ModelError("a closed curve needs at least three distinct points")
+    return pts, np.concatenate([[0.0], np.cumsum(chords)])
+
+
 @dataclass(frozen=True, eq=False)
 class Curve(Centerline):
     """Smooth curve through `points` (a cubic spline in chord length, re-parametrized by arc
@@ -214,40 +270,60 @@ class Curve(Centerline):
     def __post_init__(self) -> None:
         from scipy.interpolate import CubicSpline
 
-        pts = np.asarray(self.points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
-            raise ModelError("curve points must be a list of at least two [x, y, z] points")
-        if self.is_closed:
-            pts = np.vstack([pts, pts[:1]])
-        chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        if np.any(chords <= 1e-12 * max(chords.max(), 1e-300)):
-            raise ModelError("curve has repeated consecutive points: the centerline is degenerate")
-        if self.is_closed and len(pts) < 4:
-            raise ModelError("a closed curve needs at least three distinct points")
-        t = np.concatenate([[0.0], np.cumsum(chords)])
+        pts, t = _spline_points(self.points, self.is_closed)
         spline = CubicSpline(t, pts, bc_type="periodic" if self.is_closed else "not-a-knot")
-        self._parametrize(spline, t, pts)
+        self._parametrize(spline, arc_quadrature(t), pts)
 
-    def _parametrize(self, spline, t: np.ndarray, pts: np.ndarray) -> None:
+    @classmethod
+    def through(cls, points: Sequence[np.ndarray], ups: Sequence[np.ndarray]) -> list[Curve]:
+        """Curve(points[i], ups[i]) for every i (open curves), their splines evaluated in one
+        pass for all of them (model.curves): the same curves to the bit, a groom's strands in a
+        fraction of the time."""
+        from scipy.interpolate import CubicSpline
+
+        from .curves import arc_speeds, unit_tangents
+
+        if not len(points):
+            return []
+        prepared = [_spline_points(p, False) for p in points]
+        splines = [CubicSpline(t, pts) for pts, t in prepared]
+        quadratures = [arc_quadrature(t) for _, t in prepared]
+        curves = []
+        for (pts, _), spline, up, quadrature, speeds in zip(prepared, splines, ups, quadratures,
+                                                            arc_speeds(splines, quadratures)):
+            curve = object.__new__(cls)  # the fields __init__ would set, then what __post_init__ computes
+            curve._set(points=pts, up=up, is_closed=False, section_roll=0.0)
+            curve._parametrize(spline, quadrature, pts, speeds, check=False)
+            curves.append(curve)
+        probes = [c._probe() for c in curves]
+        for curve, ix in zip(curves, unit_tangents(curves, probes)):
+            curve._check_up(ix)
+        return curves
+
+    def _parametrize(self, spline, quadrature, pts: np.ndarray, speeds=None, check: bool = True) -> None:
         """Take `spline`(t, nu), piecewise cubic with breakpoints t, as the curve: its arc-length
-        parametrization, its length, and the check of `up` against its tangent."""
-        from scipy.interpolate import CubicHermiteSpline
-
-        # arc length s(t) by 8-point Gauss on 32 sub-intervals per segment
-        sub = np.linspace(t[0], t[-1], 32 * (len(t) - 1) + 1)
-        xg, wg = np.polynomial.legendre.leggauss(8)
-        mid, half = 0.5 * (sub[1:] + sub[:-1]), 0.5 * np.diff(sub)
-        tq = mid[:, None] + half[:, None] * xg
-        speed = np.linalg.norm(spline(tq, 1), axis=-1)
-        s_table = np.concatenate([[0.0], np.cumsum((speed * wg).sum(axis=1) * half)])
-        up = _vector(self.up, "up")
+        parametrization (from `quadrature`, arc_quadrature(t)), its length, and (`check`) the
+        check of `up` against its tangent. `speeds`: |dR/dt| at the quadrature's points and
+        sub-interval ends, if computed already."""
+        sub, tq, half = quadrature
+        if speeds is None:
+            speeds = np.linalg.norm(spline(tq, 1), axis=-1), np.linalg.norm(spline(sub, 1), axis=1)
+        speed, speed_at_sub = speeds
+        s_table = np.concatenate([[0.0], np.cumsum((speed * GAUSS_8[1]).sum(axis=1) * half)])
         self._set(
-            points=pts, up=up, length=float(s_table[-1]), closed=bool(self.is_closed),
+            points=pts, up=_vector(self.up, "up"), length=float(s_table[-1]), closed=bool(self.is_closed),
             # t(s) with its exact derivative dt/ds = 1 / |dR/dt|, so |dR/ds| = 1 to ~1e-6
-            _spline=spline, _t_of_s=CubicHermiteSpline(s_table, sub, 1.0 / np.linalg.norm(spline(sub, 1), axis=1)),
+            _spline=spline, _t_of_s=_hermite(s_table, sub, 1.0 / speed_at_sub),
         )
-        probe = np.linspace(0.0, self.length, 16 * len(pts))
-        ix = self._tangent(probe)
+        if check:
+            self._check_up(self._tangent(self._probe()))
+
+    def _probe(self) -> np.ndarray:
+        """Where the tangent is checked against `up`: 16 points per spline point."""
+        return np.linspace(0.0, self.length, 16 * len(self.points))
+
+    def _check_up(self, ix: np.ndarray) -> None:
+        up = self.up
         if np.min(np.linalg.norm(up - (ix @ up)[:, None] * ix, axis=1)) < 1e-3 * np.linalg.norm(up):
             raise ModelError("curve tangent becomes parallel to `up`; choose another up vector")
 
@@ -260,19 +336,11 @@ class Curve(Centerline):
 
     def _frames(self, s):
         ix = self._tangent(s)
-        iz = self.up - (ix @ self.up)[:, None] * ix
+        up = self.up
+        # the dot written out, not ix @ up (BLAS), so that model.curves' stacked curves match it to the bit
+        iz = up - (ix[:, 0] * up[0] + ix[:, 1] * up[1] + ix[:, 2] * up[2])[:, None] * ix
         iz /= np.linalg.norm(iz, axis=1)[:, None]
         return np.stack([ix, np.cross(iz, ix), iz], axis=1)
-
-    def _curvatures(self, frames: np.ndarray, h: float) -> np.ndarray:
-        """k (n, 3) from the frames (3, n, 3, 3) at s, s + h and s - h (Eq. 2a by central
-        differences)."""
-        f, fp, fm = frames
-        d = (fp - fm) / (2.0 * h)  # d/ds of rows ix, iy, iz
-        k1 = np.einsum("ij,ij->i", d[:, 1], f[:, 2])
-        k2 = -np.einsum("ij,ij->i", d[:, 0], f[:, 2])
-        k3 = np.einsum("ij,ij->i", d[:, 0], f[:, 1])
-        return np.stack([k1, k2, k3], axis=1)
 
     def _evaluate(self, s):
         if not self.closed:
@@ -288,6 +356,6 @@ class Curve(Centerline):
         stencil = np.concatenate([s] + [c + d for c in centers for d in (0.0, hk, -hk)])
         frames = self._frames(stencil)
         at_s, stencils = frames[: len(s)], frames[len(s):].reshape(3, 3, len(s), 3, 3)
-        k, kp, km = (self._curvatures(f, hk) for f in stencils)
+        k, kp, km = (_curvatures(f, hk) for f in stencils)
         dk = (kp - km) / (2.0 * h)
         return self._spline(self._param(s)), at_s, k, dk

@@ -225,9 +225,15 @@ def generate(surface: RootSurface, spec: Generate, points_per_strand: int = 16) 
 def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing the unit `n` to a right-handed basis."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(n, helper)
+    e1 = _cross(n, helper)
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1)
+    return e1, _cross(n, e1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's products and differences, without its overhead
+    (50 us a call; called for every strand)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def up_for(points: np.ndarray) -> np.ndarray:
@@ -281,8 +287,10 @@ def groom_rods(name: str, strands: list[np.ndarray | Centerline], widths, surfac
     widths = np.broadcast_to(np.asarray(widths, dtype=float), (len(strands),)).copy()
     if not np.all(np.isfinite(widths)) or np.any(widths <= 0):
         raise ModelError("strand widths must be positive")
-    centerlines = [strand_centerline(strand, i) for i, strand in enumerate(strands)]
-    roots = np.array([c.evaluate(np.zeros(1)).positions[0] for c in centerlines])
+    from .curves import evaluate_centerlines  # with numba, on use
+
+    centerlines = strand_centerlines(strands)
+    roots = np.array([p.positions[0] for p in evaluate_centerlines(centerlines, [np.zeros(1)] * len(centerlines))])
     rods, clamps = [], []
     for i, (centerline, width, motion) in enumerate(zip(centerlines, widths, surface.root_motions(roots))):
         rod_name = f"{name}_{i:04d}"
@@ -291,9 +299,25 @@ def groom_rods(name: str, strands: list[np.ndarray | Centerline], widths, surfac
     return rods, clamps, widths
 
 
+def strand_centerlines(strands: list[np.ndarray | Centerline]) -> list[Centerline]:
+    """strand_centerline of every strand, the curves through points built together (Curve.through)."""
+    shapes = [_strand_shape(strand, i) for i, strand in enumerate(strands)]
+    bent = [i for i, shape in enumerate(shapes) if isinstance(shape, tuple)]
+    for i, curve in zip(bent, Curve.through([shapes[i][0] for i in bent], [shapes[i][1] for i in bent])):
+        shapes[i] = curve
+    return shapes
+
+
 def strand_centerline(strand: np.ndarray | Centerline, index: int = 0) -> Centerline:
     """A strand's rest centerline: a Centerline as given, or the smooth curve through points
     (k, 3), root first (a Line when they are collinear)."""
+    shape = _strand_shape(strand, index)
+    return Curve(*shape) if isinstance(shape, tuple) else shape
+
+
+def _strand_shape(strand: np.ndarray | Centerline, index: int) -> Centerline | tuple[np.ndarray, np.ndarray]:
+    """A strand's Centerline as given, its Line when its points are collinear, or else its
+    checked points and the `up` of the Curve through them."""
     if isinstance(strand, Centerline):
         return strand
     points = np.asarray(strand, dtype=float)
@@ -304,7 +328,7 @@ def strand_centerline(strand: np.ndarray | Centerline, index: int = 0) -> Center
     up = up_for(points)
     if len(points) == 2 or _straight(points):
         return Line(points[0], points[-1], up=up)
-    return Curve(points, up)
+    return points, up
 
 
 def _straight(points: np.ndarray) -> bool:

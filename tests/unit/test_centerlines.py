@@ -225,3 +225,53 @@ def test_section_roll_turns_iy_iz_and_keeps_the_frame_consistent(base_name, roll
 def test_degenerate_centerlines_are_rejected(factory):
     with pytest.raises(ModelError):
         factory()
+
+
+def _strands(count: int, seed: int) -> list[np.ndarray]:
+    """Curled strands of different lengths and point counts, as a groom's."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        u = np.linspace(0.0, 1.0, 8 + i % 5)
+        turns, phase = rng.uniform(0.5, 2.0), rng.uniform(0.0, 2.0 * np.pi)
+        angle = 2.0 * np.pi * turns * u + phase
+        out.append(np.column_stack([0.004 * np.cos(angle), 0.004 * np.sin(angle), rng.uniform(0.05, 0.15) * u]))
+    return out
+
+
+def test_curves_built_together_are_the_curves_built_one_by_one():
+    """Curve.through (a groom's strands: their splines evaluated in one pass) gives each curve
+    exactly as Curve(points, up) does: the same arc-length map and length, the same points,
+    frames and curvatures anywhere, to the bit; and the same error for degenerate points."""
+    strands = _strands(40, seed=1)
+    ups = [np.array([1.0, 0.0, 0.0])] * len(strands)
+    together = rk.Curve.through(strands, ups)
+    for points, up, curve in zip(strands, ups, together):
+        alone = rk.Curve(points, up)
+        assert curve.length == alone.length and curve.closed is alone.closed is False
+        assert np.array_equal(curve._t_of_s.c, alone._t_of_s.c)
+        assert np.array_equal(curve._t_of_s.x, alone._t_of_s.x)
+        s = np.linspace(-0.01, 1.01, 23) * alone.length
+        assert all(np.array_equal(a, b) for a, b in zip(curve.evaluate(s), alone.evaluate(s)))
+        assert repr(curve) == repr(alone)
+    assert rk.Curve.through([], []) == []
+    with pytest.raises(ModelError, match="repeated consecutive points"):
+        rk.Curve.through([strands[0], np.repeat(strands[1], 2, axis=0)], ups[:2])
+    with pytest.raises(ModelError, match="parallel to `up`"):
+        along_up = np.array([[0, 0, 0], [0, 0, 0.05], [1e-6, 0, 0.1]])
+        rk.Curve.through([strands[0], along_up], [ups[0], np.array([0, 0, 1.0])])
+
+
+def test_centerlines_evaluated_together_are_each_evaluated_alone():
+    """model.curves.evaluate_centerlines (a mesh's points of many strands in one pass) returns
+    each centerline's own evaluate, to the bit, for Curves open and closed, rolled or not, among
+    analytic centerlines, at arc lengths in any order and beyond the ends."""
+    from ropekit.model.curves import evaluate_centerlines
+
+    strands = [rk.Curve(p, [1.0, 0.0, 0.0]) for p in _strands(12, seed=2)]
+    rolled = rk.Curve(_strands(1, seed=3)[0], [1.0, 0.0, 0.0], section_roll=0.4)
+    mixed = strands[:6] + [CENTERLINES[n] for n in ("closed curve", "helix", "curve")] + [rolled] + strands[6:]
+    rng = np.random.default_rng(4)
+    arcs = [rng.uniform(-0.05, 1.05, 17) * c.length for c in mixed]
+    for c, s, got in zip(mixed, arcs, evaluate_centerlines(mixed, arcs)):
+        assert all(np.array_equal(a, b) for a, b in zip(got, c.evaluate(s)))
