@@ -167,17 +167,18 @@ class LoggedRod(NamedTuple):
 def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
                 tubes: BakeOptions | None = None) -> list[LoggedRod]:
     """Every rod sampled as a bake samples it (`per_element` points per element, or the tube
-    options' samples), with its probes, in one Trajectory.sample per rod and time sample."""
+    options' samples), with its probes, all rods in one Trajectory.sample_rods per time sample."""
     view = kinematic_view(trajectory)  # positions and frames only: no inertia in the forces
     per_element = tubes.samples if tubes is not None else per_element
+    rods = trajectory.model.rods
+    arcs = [sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed) for rod in rods]
+    theirs = [[i for i, p in enumerate(probes) if p.rod == rod.name] for rod in rods]
+    ats = [np.concatenate([s, [probes[i].s for i in mine]]) for s, mine in zip(arcs, theirs)]
+    sampled = [view.sample_rods([rod.name for rod in rods], ats, frame=k) for k in range(len(trajectory))]
     out = []
-    for rod in trajectory.model.rods:
-        s = sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed)
-        mine = [i for i, p in enumerate(probes) if p.rod == rod.name]
-        at = np.concatenate([s, [probes[i].s for i in mine]])
-        fields = [view.sample(rod.name, at, frame=k) for k in range(len(trajectory))]
-        positions = np.stack([f.positions for f in fields])
-        frames = np.stack([f.frames for f in fields])
+    for r, (rod, s, mine, at) in enumerate(zip(rods, arcs, theirs, ats)):
+        positions = np.stack([fields[r].positions for fields in sampled])
+        frames = np.stack([fields[r].frames for fields in sampled])
         tube = None
         if tubes is not None and rod.name not in trajectory.model.strands:  # strands: lines only
             tube = tube_topology(s, rod.length, rod.closed, section_profile(rod.section, tubes.sides))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
@@ -71,6 +72,15 @@ class Trajectory:
         accel = None if self.qddot is None else self.qddot[frame]
         return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]), accel, self.chart(frame))
 
+    def sample_rods(self, rods: Sequence[str], s: Sequence | None = None, frame: int = -1) -> list[Fields]:
+        """sample() of each of `rods` at its arc lengths s[i] (default: its nodes) in one time
+        sample, all in one evaluation (a groom's strands); the same values, to the bit."""
+        index = [self.model.rod_index(rod) for rod in rods]
+        s = [self.model.rods[i].node_s for i in index] if s is None else s
+        accel = None if self.qddot is None else self.qddot[frame]
+        return self.sampler.rods_fields(index, s, self.q[frame], float(self.load_factor[frame]), accel,
+                                        self.chart(frame))
+
     def node_fields(self, rod: str) -> list[Fields]:
         """Fields at the nodes of a rod, one per time sample."""
         return [self.sample(rod, frame=t) for t in range(len(self))]
@@ -83,11 +93,12 @@ class Trajectory:
             if getattr(self, key) is not None:
                 out[key] = np.asarray(getattr(self, key))
         out.update({key: np.asarray(value) for key, value in self.series.items()})
-        for rod in self.model.rods:
-            per_step = self.node_fields(rod.name)
+        names = [rod.name for rod in self.model.rods]
+        per_step = [self.sample_rods(names, frame=t) for t in range(len(self))]  # [time][rod]
+        for i, rod in enumerate(self.model.rods):
             out[f"{rod.name}/s"] = rod.node_s
             for key in ("positions", "frames", "strains", "forces", "moments"):
-                out[f"{rod.name}/{key}"] = np.stack([getattr(f, key) for f in per_step])
+                out[f"{rod.name}/{key}"] = np.stack([getattr(fields[i], key) for fields in per_step])
         return out
 
     def save(self, path: str | os.PathLike) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..model.section import Section
 from .options import BakeOptions
-from .sampling import RodSamples, sample_rod
+from .sampling import RodSamples, sample_rods
 from .skin import Skin, joint_samples, rod_skin
 from .tube import TubeTopology, section_profile, tube_topology
 
@@ -28,12 +28,13 @@ def bake_rods(trajectory, options: BakeOptions, frames: Sequence[int] | None = N
     """Sample every rod of `trajectory` (in the time samples `frames`, default all) and build
     its tube and, with `options.skin`, its skin (not for the strands of a groom, which are
     written as curves only); `strands=False` leaves the strands out altogether."""
+    from ..model.curves import evaluate_centerlines
+
+    rods = [rod for rod in trajectory.model.rods if strands or rod.name not in trajectory.model.strands]
+    sampled = sample_rods(trajectory, [rod.name for rod in rods], options.samples, frames)
+    references = evaluate_centerlines([rod.centerline for rod in rods], [samples.s for samples in sampled])
     out = []
-    for rod in trajectory.model.rods:
-        if not strands and rod.name in trajectory.model.strands:
-            continue
-        samples = sample_rod(trajectory, rod.name, options.samples, frames)
-        reference = rod.centerline.evaluate(samples.s)
+    for rod, samples, reference in zip(rods, sampled, references):
         tube = tube_topology(samples.s, rod.length, rod.closed, section_profile(rod.section, options.sides))
         skin = None
         if options.skin and rod.name not in trajectory.model.strands:

@@ -52,25 +52,37 @@ def sample_arc_lengths(length: float, elements: int, per_element: int, closed: b
 def sample_rod(trajectory, rod: str, per_element: int = 4, frames: Sequence[int] | None = None) -> RodSamples:
     """Sample `rod` of `trajectory` with `per_element` points per element (>= 1) in the time
     samples `frames` (default: all)."""
+    return sample_rods(trajectory, [rod], per_element, frames)[0]
+
+
+def sample_rods(trajectory, rods: Sequence[str], per_element: int = 4,
+                frames: Sequence[int] | None = None) -> list[RodSamples]:
+    """sample_rod of each of `rods`, all of them in one evaluation per time sample (a groom's
+    strands); the same samples, to the bit."""
     if isinstance(per_element, bool) or not isinstance(per_element, (int, np.integer)) or per_element < 1:
         raise BakeError(f"samples per element must be a positive integer, got {per_element!r}")
     names = [r.name for r in trajectory.model.rods]
-    if rod not in names:
-        raise BakeError(f"unknown rod {rod!r}; rods are: {', '.join(names)}")
-    r = trajectory.model.rods[names.index(rod)]
-    s = sample_arc_lengths(r.length, r.elements, int(per_element), r.closed)
+    for rod in rods:
+        if rod not in names:
+            raise BakeError(f"unknown rod {rod!r}; rods are: {', '.join(names)}")
+    chosen = [trajectory.model.rods[names.index(rod)] for rod in rods]
+    s = [sample_arc_lengths(r.length, r.elements, int(per_element), r.closed) for r in chosen]
     frames = range(len(trajectory)) if frames is None else frames
-    fields = [trajectory.sample(rod, s, frame=int(t)) for t in frames]
+    if not rods:
+        return []
+    fields = [trajectory.sample_rods(rods, s, frame=int(t)) for t in frames]  # [time][rod]
     if not fields:
         raise BakeError("nothing to bake: the result has no time samples")
-    positions = np.stack([f.positions for f in fields])
-    rotations = np.stack([f.frames for f in fields])
-    strains = np.stack([f.strains for f in fields])
-    moments = np.stack([f.moments for f in fields])
-    if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(rotations))):
-        raise BakeError(f"rod {rod!r}: the result holds non-finite positions or frames")
-    return RodSamples(rod, r.closed, r.length, s, np.full(len(s), r.section.radius), positions, rotations, strains,
-                      moments)
+    out = []
+    for i, (r, arcs) in enumerate(zip(chosen, s)):
+        positions = np.stack([f[i].positions for f in fields])
+        rotations = np.stack([f[i].frames for f in fields])
+        if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(rotations))):
+            raise BakeError(f"rod {r.name!r}: the result holds non-finite positions or frames")
+        out.append(RodSamples(r.name, r.closed, r.length, arcs, np.full(len(arcs), r.section.radius), positions,
+                              rotations, np.stack([f[i].strains for f in fields]),
+                              np.stack([f[i].moments for f in fields])))
+    return out
 
 
 def bezier_points(samples: RodSamples, positions: np.ndarray | None = None,

@@ -16,7 +16,7 @@ point load is its left limit F(s-).
 from __future__ import annotations
 
 import hashlib
-from typing import Callable, NamedTuple
+from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -80,6 +80,7 @@ class FieldSampler:
         self._assembler = Assembler(self.mesh)
         self._points: dict = {}  # (rod, s bytes) -> Points: the same s are sampled in every time sample
         self._inertia_points: dict = {}  # the same key -> the Gauss points between elements' starts and s
+        self._rods_points: dict = {}  # (rods, their s) -> Points of all of them, and their inertia's Gauss points
         self._start: dict = {}  # digest of a state -> start_forces: a bake samples every rod of each state
 
     def start_forces(self, q: np.ndarray, load_factor: float, acceleration: np.ndarray | None = None,
@@ -135,9 +136,40 @@ class FieldSampler:
         """All fields of one rod at arc lengths s [m] in the state q (frames in `chart`,
         default the reference chart) at `load_factor`, with the inertia of `acceleration`
         (ndof,) in the force balance when given."""
-        m = self.mesh
         s = np.atleast_1d(np.asarray(s, dtype=float))
         pts = self.rod_points(rod_index, s)
+        sub = None
+        if acceleration is not None:
+            sub = _kept(self._inertia_points, (rod_index, s.tobytes()), 8, lambda: self.inertia_points(pts))
+        return self.fields_at(pts, s, q, load_factor, acceleration, chart, sub)
+
+    def rods_fields(self, rods: Sequence[int], s: Sequence, q: np.ndarray, load_factor: float = 1.0,
+                    acceleration: np.ndarray | None = None, chart=None) -> list[Fields]:
+        """fields() of rods[i] at arc lengths s[i] for every i, in one evaluation of all their
+        points (a groom's strands: one call per rod cost more than the fields themselves). The
+        same values as fields() one rod at a time, to the bit."""
+        if not len(rods):
+            return []
+        s = [np.atleast_1d(np.asarray(a, dtype=float)) for a in s]
+        key = (tuple(int(r) for r in rods), b"".join(a.tobytes() for a in s), tuple(len(a) for a in s))
+
+        def make():
+            parts = [self.mesh.element_at(int(r), a) for r, a in zip(rods, s)]
+            pts = self.mesh.points(np.concatenate([e for e, _ in parts]), np.concatenate([xi for _, xi in parts]))
+            return pts, [None]  # the inertia's Gauss points, made when first needed
+
+        pts, sub = _kept(self._rods_points, key, 2, make)
+        if acceleration is not None and sub[0] is None:
+            sub[0] = self.inertia_points(pts)
+        whole = self.fields_at(pts, np.concatenate(s), q, load_factor, acceleration, chart, sub[0])
+        bounds = np.concatenate([[0], np.cumsum([len(a) for a in s])])
+        return [Fields(*(field[a:b] for field in whole)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+    def fields_at(self, pts: Points, s: np.ndarray, q: np.ndarray, load_factor: float = 1.0,
+                  acceleration: np.ndarray | None = None, chart=None, sub: Points | None = None) -> Fields:
+        """All fields at the mesh's points `pts` (any rods; at the rods' arc lengths s) in the
+        state q: see fields(); `sub`, inertia_points(pts) if made already."""
+        m = self.mesh
         chart = chart if chart is not None else m.reference_chart
         z = chart_z(m, chart, pts, q)
         poles = chart.at(pts.element)
@@ -148,7 +180,6 @@ class FieldSampler:
         force = self.start_forces(q, load_factor, acceleration, chart)[pts.element]
         force -= load_factor * along[:, None] * self.per_length[pts.element]
         if acceleration is not None:
-            sub = _kept(self._inertia_points, (rod_index, s.tobytes()), 8, lambda: self.inertia_points(pts))
             force += self.inertia_integral(pts, acceleration, sub)
         for element, s_load, value in self.point_forces:
             passed = (pts.element == element) & (s_load < pts.s)

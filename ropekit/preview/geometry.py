@@ -15,7 +15,7 @@ import numpy as np
 
 from ..bake.options import BakeOptions
 from ..bake.rods import bake_rods
-from ..bake.sampling import RodSamples, kinematic_view, sample_rod
+from ..bake.sampling import RodSamples, kinematic_view, sample_rods
 from ..bake.tube import TubeTopology, sweep
 
 FIELD_TITLES = {
@@ -68,7 +68,7 @@ def groom_geometry(trajectory, samples: Sequence[int], per_element: int = 2) -> 
     used = sorted({int(k) for k in samples})
     out = []
     for groom in trajectory.model.grooms:
-        strands = np.stack([sample_rod(trajectory, name, per_element, used).positions for name in groom.rods], axis=1)
+        strands = np.stack([r.positions for r in sample_rods(trajectory, list(groom.rods), per_element, used)], axis=1)
         surface = np.stack([groom.surface.vertices_at(float(trajectory.time[k])) for k in used])
         out.append(GroomGeometry(strands, surface, groom.surface.faces, {k: i for i, k in enumerate(used)}))
     return out

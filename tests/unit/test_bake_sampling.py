@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import ropekit as rk
 from ropekit.bake.sampling import bezier_points, evaluate_bezier, sample_arc_lengths, sample_rod
 from ropekit.errors import BakeError
 
@@ -81,3 +82,41 @@ def test_bad_sampling_requests():
     broken.q[1, 3] = np.nan
     with pytest.raises(BakeError, match="non-finite"):
         sample_rod(broken, "rope", 2)
+
+
+def test_rods_sampled_together_are_the_rods_sampled_one_by_one():
+    """sample_rods (every strand of a groom in one evaluation per time sample) gives each rod's
+    samples exactly as sample_rod one rod at a time does, to the bit, and so does
+    Trajectory.sample_rods against Trajectory.sample, forces included: a dynamic groom (the
+    forces carry the strands' inertia) and a static rope with a point load."""
+    from ropekit.bake.sampling import sample_rods
+    from ropekit.model.colliders import Sphere
+    from ropekit.model.groom import Generate, Groom, RootSurface, generate, groom_rods
+    from ropekit.model.motion import Spin
+    from ropekit.scene.load import scene_from_dict
+    from ropekit.solvers.dynamic import DynamicSettings, solve_dynamic
+
+    vertices, faces = Sphere(center=[0, 0, 0], radius=0.1).surface(1.0)
+    surface = RootSurface(vertices, faces, Spin([0, 0, 1], times=[0.0, 0.2], omega=[0.0, 3.0]), origin=np.zeros(3))
+    strands = generate(surface, Generate(6, 0.05, seed=2, curl_radius=0.003, curl_turns=1.0), points_per_strand=9)
+    rods, clamps, widths = groom_rods("hair", strands, 1e-4, surface, 3)
+    model = rk.Model(rods, clamps, gravity=[0, 0, -9.81], grooms=(Groom("hair", tuple(r.name for r in rods), widths,
+                                                                         surface),))
+    groom = solve_dynamic(model, DynamicSettings(duration=0.05, fps=40, dt=0.005))
+    beam = {"material": "steel", "elements": 4, "section": {"shape": "circle", "diameter": 0.01}}
+    scene = scene_from_dict({
+        "scene": {"name": "two_beams"}, "materials": {"steel": {"youngs_modulus": 200e9, "poisson_ratio": 0.3, "density": 7850}},
+        "rods": {"a": {**beam, "centerline": {"kind": "line", "start": [0, 0, 0], "end": [1, 0, 0]}},
+                 "b": {**beam, "centerline": {"kind": "line", "start": [0, 1, 0], "end": [1, 1, 0.2]}}},
+        "constraints": [{"kind": "clamp", "rod": r, "at": "start"} for r in ("a", "b")],
+        "loads": [{"kind": "point_force", "rod": "b", "at": 0.6, "force": [0, 0, -50.0]}],
+        "analysis": {"kind": "static", "load_steps": 2},
+    })
+    beams = rk.solve_static(scene.model, scene.analysis.settings)
+    for tr in (groom, beams):
+        names = [r.name for r in tr.model.rods]
+        for together, alone in zip(sample_rods(tr, names, 3), [sample_rod(tr, n, 3) for n in names]):
+            assert all(np.array_equal(a, b) for a, b in zip(together[3:], alone[3:]))
+        for t in range(len(tr)):
+            for together, name in zip(tr.sample_rods(names, frame=t), names):
+                assert all(np.array_equal(a, b) for a, b in zip(together, tr.sample(name, frame=t)))
