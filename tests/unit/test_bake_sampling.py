@@ -105,7 +105,8 @@ def test_rods_sampled_together_are_the_rods_sampled_one_by_one():
     groom = solve_dynamic(model, DynamicSettings(duration=0.05, fps=40, dt=0.005))
     beam = {"material": "steel", "elements": 4, "section": {"shape": "circle", "diameter": 0.01}}
     scene = scene_from_dict({
-        "scene": {"name": "two_beams"}, "materials": {"steel": {"youngs_modulus": 200e9, "poisson_ratio": 0.3, "density": 7850}},
+        "scene": {"name": "two_beams"},
+        "materials": {"steel": {"youngs_modulus": 200e9, "poisson_ratio": 0.3, "density": 7850}},
         "rods": {"a": {**beam, "centerline": {"kind": "line", "start": [0, 0, 0], "end": [1, 0, 0]}},
                  "b": {**beam, "centerline": {"kind": "line", "start": [0, 1, 0], "end": [1, 1, 0.2]}}},
         "constraints": [{"kind": "clamp", "rod": r, "at": "start"} for r in ("a", "b")],
