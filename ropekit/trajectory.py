@@ -72,12 +72,14 @@ class Trajectory:
         accel = None if self.qddot is None else self.qddot[frame]
         return self.sampler.fields(i, s, self.q[frame], float(self.load_factor[frame]), accel, self.chart(frame))
 
-    def sample_rods(self, rods: Sequence[str], s: Sequence | None = None, frame: int = -1) -> list[Fields]:
+    def sample_rods(self, rods: Sequence[str], s: Sequence | None = None, frame: int = -1,
+                    inertia: bool = True) -> list[Fields]:
         """sample() of each of `rods` at its arc lengths s[i] (default: its nodes) in one time
-        sample, all in one evaluation (a groom's strands); the same values, to the bit."""
+        sample, all in one evaluation (a groom's strands); the same values, to the bit. Without
+        `inertia` the forces leave out the inertia of the accelerations (the rest is the same)."""
         index = [self.model.rod_index(rod) for rod in rods]
         s = [self.model.rods[i].node_s for i in index] if s is None else s
-        accel = None if self.qddot is None else self.qddot[frame]
+        accel = None if self.qddot is None or not inertia else self.qddot[frame]
         return self.sampler.rods_fields(index, s, self.q[frame], float(self.load_factor[frame]), accel,
                                         self.chart(frame))
 

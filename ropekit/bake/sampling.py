@@ -70,7 +70,8 @@ def sample_rods(trajectory, rods: Sequence[str], per_element: int = 4,
     frames = range(len(trajectory)) if frames is None else frames
     if not rods:
         return []
-    fields = [trajectory.sample_rods(rods, s, frame=int(t)) for t in frames]  # [time][rod]
+    # samples hold no forces: the force recovery's inertia integrals (most of a sample) are left out
+    fields = [trajectory.sample_rods(rods, s, frame=int(t), inertia=False) for t in frames]  # [time][rod]
     if not fields:
         raise BakeError("nothing to bake: the result has no time samples")
     out = []
