@@ -11,6 +11,13 @@ smallest to the largest count (1.0 is linear) and the issue's goal (1,000 strand
 under 60 s on 2 cores), extrapolated linearly from the largest count run.
 
     python scripts/bench/groom.py [--strands 10 30 100] [--duration 0.25] [--dt 0.004166667] [--tolerance 1e-3]
+                                  [--outputs]
+
+With --outputs each row also times what a run writes after the solve, from the result: the
+node fields of result.npz (Trajectory.arrays: all strands of a time sample in one evaluation)
+and the USD bake's samples (bake.sampling.sample_rods), per time sample, side by side with the
+same fields sampled one strand at a time (Trajectory.sample per strand, as the writers did
+before), on the first --baseline-frames time samples.
 
 The issue's own counts (100, 1,000, 10,000 strands for 2 s) take far longer than a benchmark
 run should today; the defaults measure the trend on a shorter run.
@@ -56,6 +63,37 @@ def groom_scene(strands: int, duration: float, dt: float = DT, tolerance: float 
     })
 
 
+def output_timings(result, baseline_frames: int) -> dict:
+    """Seconds per time sample of the outputs' field sampling, and of the same fields sampled
+    one strand at a time (the baseline), on a fresh result each (nothing kept between them)."""
+    from ropekit.bake.sampling import sample_rods
+    from ropekit.trajectory import Trajectory
+
+    def fresh():
+        return Trajectory(result.model, result.time, result.q, qdot=result.qdot, qddot=result.qddot,
+                          poles=result.poles, branches=result.branches)
+
+    frames = len(result)
+    names = [rod.name for rod in result.model.rods]
+    start = time.perf_counter()
+    fresh().arrays()
+    arrays = (time.perf_counter() - start) / frames
+    start = time.perf_counter()
+    sample_rods(fresh(), names, 4)
+    bake = (time.perf_counter() - start) / frames
+    one_by_one = fresh()
+    count = min(baseline_frames, frames)
+    start = time.perf_counter()
+    for t in range(count):
+        for name in names:
+            one_by_one.sample(name, frame=t)
+    baseline = (time.perf_counter() - start) / count
+    return {"frames": frames, "node_fields_seconds_per_frame": round(arrays, 4),
+            "bake_samples_seconds_per_frame": round(bake, 4),
+            "node_fields_one_strand_at_a_time_seconds_per_frame": round(baseline, 4),
+            "node_fields_speedup": round(baseline / arrays, 1)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--strands", type=int, nargs="+", default=[10, 30, 100])
@@ -63,6 +101,9 @@ def main() -> None:
     parser.add_argument("--dt", type=float, default=DT, help="the fixed time step [s]")
     parser.add_argument("--tolerance", type=float, default=None,
                         help="Newton's relative residual tolerance (default: the solver's, 1e-7)")
+    parser.add_argument("--outputs", action="store_true", help="also time the outputs' field sampling")
+    parser.add_argument("--baseline-frames", type=int, default=2,
+                        help="time samples for the one-strand-at-a-time baseline of --outputs")
     args = parser.parse_args()
     rows = []
     for n in args.strands:
@@ -77,6 +118,8 @@ def main() -> None:
                "steps": steps, "iterations": int(sum(s["iterations"] for s in result.steps)),
                "strand_steps_per_second": round(n * steps / wall, 1),
                "seconds_per_strand_step": wall / (n * steps)}
+        if args.outputs:
+            row.update(output_timings(result, args.baseline_frames))
         rows.append(row)
         print(json.dumps(row), flush=True)
     small, large = rows[0], rows[-1]
