@@ -296,7 +296,10 @@ def _displayed(model, planes: bool):
     if not model.colliders:
         return
     solids = [c.surface(1.0)[0] for c in model.colliders if not isinstance(c, Plane)]
-    points = np.vstack([r.centerline.evaluate(r.node_s).positions for r in model.rods] + solids)
+    from .curves import evaluate_centerlines  # with numba, on use
+
+    rods = evaluate_centerlines([r.centerline for r in model.rods], [r.node_s for r in model.rods])
+    points = np.vstack([p.positions for p in rods] + solids)
     lower, upper = points.min(axis=0), points.max(axis=0)
     size = float(np.max(upper - lower)) or 1.0
     for index, collider in enumerate(model.colliders):

@@ -29,6 +29,7 @@ from ..model import (
 )
 from ..model.bezier import BezierCurve, bezier_from_basis
 from ..model.colliders import Box, Capsule, ContactSettings, MeshCollider, Plane, Sphere
+from ..model.curves import evaluate_centerlines
 from ..model.groom import (
     KERATIN, Generate, Groom, RootSurface, generate, groom_rods, render_strands, strand_centerline, up_for,
 )
@@ -376,7 +377,8 @@ class _Builder:
                                               g["stretch_scale"])
             render = None
             if g["render"] is not None:
-                roots = np.array([r.centerline.evaluate(np.zeros(1)).positions[0] for r in rods])
+                starts = evaluate_centerlines([r.centerline for r in rods], [np.zeros(1)] * len(rods))
+                roots = np.array([p.positions[0] for p in starts])
                 render = render_strands(surface, roots, g["render"]["count"], g["render"]["seed"])
         self.rods.update((r.name, r) for r in rods)
         return Groom(key, tuple(names), widths, surface, render), clamps
