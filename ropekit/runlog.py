@@ -174,11 +174,13 @@ def logged_rods(trajectory, per_element: int, probes: Sequence[Probe] = (),
     arcs = [sample_arc_lengths(rod.length, rod.elements, per_element, rod.closed) for rod in rods]
     theirs = [[i for i, p in enumerate(probes) if p.rod == rod.name] for rod in rods]
     ats = [np.concatenate([s, [probes[i].s for i in mine]]) for s, mine in zip(arcs, theirs)]
-    sampled = [view.sample_rods([rod.name for rod in rods], ats, frame=k) for k in range(len(trajectory))]
+    moved = [np.empty((len(trajectory), len(at), 3)) for at in ats]
+    turned = [np.empty((len(trajectory), len(at), 3, 3)) for at in ats]
+    for k in range(len(trajectory)):  # filled sample by sample: a groom's fields of every sample would not fit
+        for r, fields in enumerate(view.sample_rods([rod.name for rod in rods], ats, frame=k)):
+            moved[r][k], turned[r][k] = fields.positions, fields.frames
     out = []
-    for r, (rod, s, mine, at) in enumerate(zip(rods, arcs, theirs, ats)):
-        positions = np.stack([fields[r].positions for fields in sampled])
-        frames = np.stack([fields[r].frames for fields in sampled])
+    for rod, s, mine, at, positions, frames in zip(rods, arcs, theirs, ats, moved, turned):
         tube = None
         if tubes is not None and rod.name not in trajectory.model.strands:  # strands: lines only
             tube = tube_topology(s, rod.length, rod.closed, section_profile(rod.section, tubes.sides))

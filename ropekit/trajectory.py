@@ -96,11 +96,15 @@ class Trajectory:
                 out[key] = np.asarray(getattr(self, key))
         out.update({key: np.asarray(value) for key, value in self.series.items()})
         names = [rod.name for rod in self.model.rods]
-        per_step = [self.sample_rods(names, frame=t) for t in range(len(self))]  # [time][rod]
-        for i, rod in enumerate(self.model.rods):
-            out[f"{rod.name}/s"] = rod.node_s
-            for key in ("positions", "frames", "strains", "forces", "moments"):
-                out[f"{rod.name}/{key}"] = np.stack([getattr(fields[i], key) for fields in per_step])
+        keys = ("positions", "frames", "strains", "forces", "moments")
+        for t in range(len(self)):  # every rod of a time sample at once, into arrays over time
+            for rod, fields in zip(self.model.rods, self.sample_rods(names, frame=t)):
+                if t == 0:
+                    out[f"{rod.name}/s"] = rod.node_s
+                    out.update({f"{rod.name}/{key}": np.empty((len(self),) + getattr(fields, key).shape)
+                                for key in keys})
+                for key in keys:
+                    out[f"{rod.name}/{key}"][t] = getattr(fields, key)
         return out
 
     def save(self, path: str | os.PathLike) -> None:

@@ -67,22 +67,24 @@ def sample_rods(trajectory, rods: Sequence[str], per_element: int = 4,
             raise BakeError(f"unknown rod {rod!r}; rods are: {', '.join(names)}")
     chosen = [trajectory.model.rods[names.index(rod)] for rod in rods]
     s = [sample_arc_lengths(r.length, r.elements, int(per_element), r.closed) for r in chosen]
-    frames = range(len(trajectory)) if frames is None else frames
     if not rods:
         return []
-    # samples hold no forces: the force recovery's inertia integrals (most of a sample) are left out
-    fields = [trajectory.sample_rods(rods, s, frame=int(t), inertia=False) for t in frames]  # [time][rod]
-    if not fields:
+    frames = list(range(len(trajectory)) if frames is None else frames)
+    if not frames:
         raise BakeError("nothing to bake: the result has no time samples")
+    shapes = {"positions": (3,), "frames": (3, 3), "strains": (4,), "moments": (3,)}
+    arrays = [{key: np.empty((len(frames), len(arcs)) + shape) for key, shape in shapes.items()} for arcs in s]
+    for k, t in enumerate(frames):  # filled sample by sample: a groom's fields of every sample would not fit
+        # samples hold no forces: the force recovery's inertia integrals (most of a sample) are left out
+        for values, fields in zip(arrays, trajectory.sample_rods(rods, s, frame=int(t), inertia=False)):
+            for key in shapes:
+                values[key][k] = getattr(fields, key)
     out = []
-    for i, (r, arcs) in enumerate(zip(chosen, s)):
-        positions = np.stack([f[i].positions for f in fields])
-        rotations = np.stack([f[i].frames for f in fields])
-        if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(rotations))):
+    for r, arcs, values in zip(chosen, s, arrays):
+        if not (np.all(np.isfinite(values["positions"])) and np.all(np.isfinite(values["frames"]))):
             raise BakeError(f"rod {r.name!r}: the result holds non-finite positions or frames")
-        out.append(RodSamples(r.name, r.closed, r.length, arcs, np.full(len(arcs), r.section.radius), positions,
-                              rotations, np.stack([f[i].strains for f in fields]),
-                              np.stack([f[i].moments for f in fields])))
+        out.append(RodSamples(r.name, r.closed, r.length, arcs, np.full(len(arcs), r.section.radius),
+                              values["positions"], values["frames"], values["strains"], values["moments"]))
     return out
 
 

@@ -1,6 +1,7 @@
 """Many centerlines evaluated at once: a groom's thousands of strands, each a Curve, in one
 vectorized pass over all their points instead of one pass of numpy calls per strand, whose
-per-call overhead was the cost (1,000 strands: one model's quadrature points took 1.0 s).
+per-call overhead was the cost (1,000 strands: one model's quadrature points took 1.0 s one strand
+at a time, 0.25 s together).
 
 The values are those of each centerline's own `evaluate`, to the bit: the splines are evaluated
 by the arithmetic of scipy's PPoly (the same sums in the same order), and the frames and
