@@ -125,4 +125,4 @@ def kinematic_view(trajectory: Trajectory) -> Trajectory:
     from ..trajectory import Trajectory
 
     return Trajectory(trajectory.model, trajectory.time, trajectory.q, load_factor=trajectory.load_factor,
-                      poles=trajectory.poles)
+                      poles=trajectory.poles, branches=trajectory.branches)
