@@ -121,3 +121,29 @@ def test_rods_sampled_together_are_the_rods_sampled_one_by_one():
         for t in range(len(tr)):
             for together, name in zip(tr.sample_rods(names, frame=t), names):
                 assert all(np.array_equal(a, b) for a, b in zip(together, tr.sample(name, frame=t)))
+
+
+def test_the_kinematic_view_keeps_the_chart_and_its_branches():
+    """kinematic_view samples the same positions, frames and strains as the trajectory itself
+    in a chart whose element converts its end roll on a branch a whole turn away (a rod wound
+    past pi): the view must carry the branches with the poles, or that element's frames inside
+    it turn by up to a turn (to the bit)."""
+    from ropekit.bake.sampling import kinematic_view
+    from ropekit.fem.chart import Chart
+
+    tr = straight_state_trajectory()
+    mesh = tr.model.mesh
+    poles = mesh.reference_chart.poles.copy()
+    poles[3] = [0.0, 0.6, 0.8]  # element 3 its own pole: element 2 converts its end roll into it
+    chart = Chart(mesh, poles)
+    assert chart.converts[2]
+    branches = np.array(chart.branches)
+    branches[2] += 2.0 * np.pi
+    tr.poles = np.repeat(poles[None], len(tr), axis=0)
+    tr.branches = np.repeat(branches[None], len(tr), axis=0)
+    view = kinematic_view(tr)
+    s = np.linspace(0.0, tr.model.rods[0].length, 25)
+    for t in range(len(tr)):
+        a, b = tr.sample("rope", s, frame=t), view.sample("rope", s, frame=t)
+        for key in ("positions", "frames", "strains"):
+            assert np.array_equal(getattr(a, key), getattr(b, key))
