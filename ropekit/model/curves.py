@@ -32,6 +32,15 @@ def _interval(x, v, hint):
     return min(max(np.searchsorted(x, v, side="right") - 1, 0), n - 2)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _piece(breaks, first, last, o, v, hint):
+    """(i, piece, dx) of polynomial o at v: the piece scipy's PPoly takes (_interval, from
+    `hint`), its index among all the stacked pieces, and v's offset from its start."""
+    x = breaks[first[o]:last[o]]
+    i = _interval(x, v, hint)
+    return i, first[o] - o + i, v - x[i]
+
+
 @njit(cache=True, nogil=True)
 def _piecewise(breaks, coefficients, first, last, owner, t, nu, out):
     """out[p] = the nu-th derivative (nu < 4) at t[p] of piecewise polynomial owner[p], whose
@@ -43,12 +52,8 @@ def _piecewise(breaks, coefficients, first, last, owner, t, nu, out):
     i, previous = -1, -1
     for p in range(t.size):
         o = owner[p]
-        x = breaks[first[o]:last[o]]
-        v = t[p]
-        i = _interval(x, v, i if o == previous else -1)
+        i, piece, dx = _piece(breaks, first, last, o, t[p], i if o == previous else -1)
         previous = o
-        piece = first[o] - o + i
-        dx = v - x[i]
         for d in range(coefficients.shape[2]):
             res = 0.0
             z = 1.0
@@ -68,14 +73,10 @@ def _speeds(breaks, coefficients, first, last, owner, t, out):
     i, previous = -1, -1
     for p in range(t.size):
         o = owner[p]
-        x = breaks[first[o]:last[o]]
-        v = t[p]
-        i = _interval(x, v, i if o == previous else -1)
+        i, piece, dx = _piece(breaks, first, last, o, t[p], i if o == previous else -1)
         previous = o
-        piece = first[o] - o + i
-        dx = v - x[i]
         total = 0.0
-        for d in range(3):
+        for d in range(3):  # _piecewise's terms, in its order
             res = coefficients[2, piece, d] * 1.0 * 1.0
             res = res + coefficients[1, piece, d] * dx * 2.0
             res = res + coefficients[0, piece, d] * (dx * dx) * 3.0
