@@ -31,7 +31,7 @@ from ..model.bezier import BezierCurve, bezier_from_basis
 from ..model.colliders import Box, Capsule, ContactSettings, MeshCollider, Plane, Sphere
 from ..model.curves import evaluate_centerlines
 from ..model.groom import (
-    KERATIN, Generate, Groom, RootSurface, generate, groom_rods, render_strands, strand_centerline, up_for,
+    KERATIN, Generate, Groom, RootSurface, generate, groom_rods, render_strands, strand_centerlines, up_for,
 )
 from ..preview.options import PreviewOptions
 from ..solvers.arclength import ArcLengthSettings
@@ -400,10 +400,12 @@ class _Builder:
                 if curve.periodic:
                     raise ModelError(f"curve {i} is periodic; a strand has a root and a tip")
                 if curve.kind == "linear":
-                    strands.append(strand_centerline(curve.points, i))
+                    strands.append(curve.points)  # the curves through them, built together below
                 else:
                     control = bezier_from_basis(curve.points, curve.kind, False)
                     strands.append(BezierCurve(control, up_for(control)))
+        with self.at(path + ("prim",)):
+            strands = strand_centerlines(strands)
         sizes = np.array([width if w is None else float(np.mean(w)) for w in widths])
         return strands, sizes
 
