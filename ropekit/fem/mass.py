@@ -10,9 +10,10 @@ roll has a time scale of its own. Bending rotary inertia stays neglected, as in 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .blocks import blocks_to_csr
+from .mesh import disjoint_parts
 from .shape import gauss
 
 
@@ -57,26 +58,44 @@ class MassProducts:
         self._assembled = None
         if not np.array_equal(rebuilt, blocks):
             self._assembled = blocks_to_csr(blocks, element_dofs, dof_count)
+        self._parts = disjoint_parts(element_dofs)
 
     def __matmul__(self, x: np.ndarray) -> np.ndarray:
         if self._assembled is not None:
             return self._assembled @ x
-        out = np.empty(self.dof_count)
-        _apply(self.scalar, self.rolls, self.dofs, np.ascontiguousarray(x, dtype=float), out)
+        out = np.zeros(self.dof_count)
+        x = np.ascontiguousarray(x, dtype=float)
+        if self._parts is None:
+            _apply(self.scalar, self.rolls, self.dofs, x, out)
+        else:
+            _apply_parts(self.scalar, self.rolls, self.dofs, x, out, self._parts)
         return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _apply_element(scalar, rolls, dofs, x, out, e):
+    """out += P_e^T M_e P_e x with M_e = scalar[e] (x) I3 + rolls[e] (MassProducts)."""
+    d = dofs[e]
+    for c in range(3):
+        for i in range(4):
+            acc = 0.0
+            for j in range(4):
+                acc += scalar[e, i, j] * x[d[_POSITIONS[j] + c]]
+            out[d[_POSITIONS[i] + c]] += acc
+    for i in range(2):
+        out[d[_ROLLS[i]]] += rolls[e, i, 0] * x[d[6]] + rolls[e, i, 1] * x[d[13]]
 
 
 @njit(cache=True, nogil=True)
 def _apply(scalar, rolls, dofs, x, out):
-    """out = sum_e P_e^T M_e P_e x with M_e = scalar[e] (x) I3 + rolls[e] (MassProducts)."""
-    out[:] = 0.0
+    """out += sum_e P_e^T M_e P_e x, element by element."""
     for e in range(scalar.shape[0]):
-        d = dofs[e]
-        for c in range(3):
-            for i in range(4):
-                acc = 0.0
-                for j in range(4):
-                    acc += scalar[e, i, j] * x[d[_POSITIONS[j] + c]]
-                out[d[_POSITIONS[i] + c]] += acc
-        for i in range(2):
-            out[d[_ROLLS[i]]] += rolls[e, i, 0] * x[d[6]] + rolls[e, i, 1] * x[d[13]]
+        _apply_element(scalar, rolls, dofs, x, out, e)
+
+
+@njit(cache=True, parallel=True)
+def _apply_parts(scalar, rolls, dofs, x, out, parts):
+    """_apply with the runs of elements between `parts` (mesh.disjoint_parts) on every core."""
+    for p in prange(parts.size - 1):
+        for e in range(parts[p], parts[p + 1]):
+            _apply_element(scalar, rolls, dofs, x, out, e)

@@ -10,9 +10,10 @@ from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..model.curves import evaluate_centerlines
+from .blocks import PARALLEL_BLOCKS
 from .shape import G0, gauss, point_operator
 
 QUADRATURE_ORDER = 5
@@ -139,8 +140,17 @@ class Mesh:
     def scatter(self, element_vectors: np.ndarray) -> np.ndarray:
         """Sum element vectors (E, 14) into a global vector (ndof,)."""
         out = np.zeros(self.dof_count)
-        _scatter_add(self.element_dofs, np.ascontiguousarray(element_vectors, dtype=float), out)
+        values = np.ascontiguousarray(element_vectors, dtype=float)
+        if self.parts is None:
+            _scatter_add(self.element_dofs, values, out)
+        else:
+            _scatter_add_parts(self.element_dofs, values, out, self.parts)
         return out
+
+    @cached_property
+    def parts(self) -> np.ndarray | None:
+        """disjoint_parts of the elements: where sums over them run on every core."""
+        return disjoint_parts(self.element_dofs)
 
     def element_at(self, rod_index: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Global element index and xi in [0, 1] of arc lengths s on a rod."""
@@ -195,10 +205,46 @@ def point_z(points: Points, q: np.ndarray) -> np.ndarray:
     return np.einsum("nij,nj->ni", points.G, q[points.dofs]) + G0
 
 
+PARTS = 64
+"""Runs of elements that sums over the elements share out among the cores (disjoint_parts)."""
+
+
+def disjoint_parts(element_dofs: np.ndarray, parts: int = PARTS) -> np.ndarray | None:
+    """Boundaries (k + 1,) of up to `parts` runs of about equally many elements, cut only where
+    no unknown belongs to elements on both sides (between rods), so that a sum over the elements
+    into the unknowns runs on every core without two cores adding to one unknown, and each
+    unknown's sum keeps the serial order (the same sums to the bit). None below PARALLEL_BLOCKS
+    elements, where starting the threads costs more than they save, or where no cut exists."""
+    count = element_dofs.shape[0]
+    if count < PARALLEL_BLOCKS:
+        return None
+    below = np.maximum.accumulate(element_dofs.max(axis=1))
+    above = np.minimum.accumulate(element_dofs.min(axis=1)[::-1])[::-1]
+    safe = np.flatnonzero(below[:-1] < above[1:]) + 1  # a cut before these elements
+    if safe.size == 0:
+        return None
+    wanted = np.linspace(0, count, parts + 1)[1:-1]
+    cuts = np.unique(safe[np.minimum(np.searchsorted(safe, wanted), safe.size - 1)])
+    return np.concatenate([[0], cuts, [count]]).astype(np.int64)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _scatter_element(dofs, values, out, e):
+    for a in range(dofs.shape[1]):
+        out[dofs[e, a]] += values[e, a]
+
+
 @njit(cache=True, nogil=True)
 def _scatter_add(dofs, values, out):
     """out[dofs[e, a]] += values[e, a], element by element (np.bincount's order: the same sums;
     a quarter of its time, which a Newton iteration pays for every force)."""
     for e in range(dofs.shape[0]):
-        for a in range(dofs.shape[1]):
-            out[dofs[e, a]] += values[e, a]
+        _scatter_element(dofs, values, out, e)
+
+
+@njit(cache=True, parallel=True)
+def _scatter_add_parts(dofs, values, out, parts):
+    """_scatter_add with the runs of elements between `parts` (disjoint_parts) on every core."""
+    for p in prange(parts.size - 1):
+        for e in range(parts[p], parts[p + 1]):
+            _scatter_element(dofs, values, out, e)

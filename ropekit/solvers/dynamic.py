@@ -21,7 +21,7 @@ import time as _time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..constraints import reduce
 from ..errors import ConvergenceError, ModelError
@@ -491,29 +491,56 @@ def _relative_motion(q, v, moved, eps, dt):
     return out
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _inertia_value(i, x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
+    a1, v1 = _rates(x[i], predictor[i], a0[i], v0[i], beta_dt2, dt, gamma)
+    return (1.0 - am) * a1 + am * a0[i] + alpha * ((1.0 - af) * v1 + af * v0[i])
+
+
 @njit(cache=True, nogil=True)
-def _inertia_argument(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
-    """(1 - am) a1 + am a0 + alpha ((1 - af) v1 + af v0), the vector the mass multiplies in a
-    step's balance, with a1 and v1 of _rates."""
+def _inertia_serial(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
     out = np.empty(x.size)
     for i in range(x.size):
-        a1, v1 = _rates(x[i], predictor[i], a0[i], v0[i], beta_dt2, dt, gamma)
-        out[i] = (1.0 - am) * a1 + am * a0[i] + alpha * ((1.0 - af) * v1 + af * v0[i])
+        out[i] = _inertia_value(i, x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha)
     return out
+
+
+@njit(cache=True, parallel=True)
+def _inertia_parallel(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
+    out = np.empty(x.size)
+    for i in prange(x.size):
+        out[i] = _inertia_value(i, x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha)
+    return out
+
+
+def _inertia_argument(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
+    """(1 - am) a1 + am a0 + alpha ((1 - af) v1 + af v0), the vector the mass multiplies in a
+    step's balance, with a1 and v1 of _rates (on every core for a groom's unknowns)."""
+    kernel = _inertia_parallel if x.size >= linear.PARALLEL_UNKNOWNS else _inertia_serial
+    return kernel(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha)
 
 
 @njit(cache=True, nogil=True)
+def _weighted_serial(r, start, af, inertia):
+    out = np.empty(r.size)
+    for i in range(r.size):
+        out[i] = ((1.0 - af) * r[i] + af * start[i]) + inertia[i] if af else r[i] + inertia[i]
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _weighted_parallel(r, start, af, inertia):
+    out = np.empty(r.size)
+    for i in prange(r.size):
+        out[i] = ((1.0 - af) * r[i] + af * start[i]) + inertia[i] if af else r[i] + inertia[i]
+    return out
+
+
 def _weighted_sum(r, start, af, inertia):
     """((1 - af) r + af start) + inertia elementwise (r + inertia when af is 0: generalized-alpha's
-    weighting of the two ends' forces, in one pass)."""
-    out = np.empty(r.size)
-    if af == 0.0:
-        for i in range(r.size):
-            out[i] = r[i] + inertia[i]
-    else:
-        for i in range(r.size):
-            out[i] = ((1.0 - af) * r[i] + af * start[i]) + inertia[i]
-    return out
+    weighting of the two ends' forces, in one pass; on every core for a groom's unknowns)."""
+    kernel = _weighted_parallel if r.size >= linear.PARALLEL_UNKNOWNS else _weighted_serial
+    return kernel(r, start, af, inertia)
 
 
 def landing_step(remaining: float, dt: float) -> float:
