@@ -65,10 +65,10 @@ def sample_rods(trajectory, rods: Sequence[str], per_element: int = 4,
     for rod in rods:
         if rod not in names:
             raise BakeError(f"unknown rod {rod!r}; rods are: {', '.join(names)}")
-    chosen = [trajectory.model.rods[names.index(rod)] for rod in rods]
-    s = [sample_arc_lengths(r.length, r.elements, int(per_element), r.closed) for r in chosen]
     if not rods:
         return []
+    chosen = [trajectory.model.rods[names.index(rod)] for rod in rods]
+    s = [sample_arc_lengths(r.length, r.elements, int(per_element), r.closed) for r in chosen]
     frames = list(range(len(trajectory)) if frames is None else frames)
     if not frames:
         raise BakeError("nothing to bake: the result has no time samples")

@@ -520,11 +520,16 @@ def _inertia_argument(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha):
     return kernel(x, predictor, a0, v0, beta_dt2, dt, gamma, am, af, alpha)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _weighted_value(i, r, start, af, inertia):
+    return ((1.0 - af) * r[i] + af * start[i]) + inertia[i] if af else r[i] + inertia[i]
+
+
 @njit(cache=True, nogil=True)
 def _weighted_serial(r, start, af, inertia):
     out = np.empty(r.size)
     for i in range(r.size):
-        out[i] = ((1.0 - af) * r[i] + af * start[i]) + inertia[i] if af else r[i] + inertia[i]
+        out[i] = _weighted_value(i, r, start, af, inertia)
     return out
 
 
@@ -532,7 +537,7 @@ def _weighted_serial(r, start, af, inertia):
 def _weighted_parallel(r, start, af, inertia):
     out = np.empty(r.size)
     for i in prange(r.size):
-        out[i] = ((1.0 - af) * r[i] + af * start[i]) + inertia[i] if af else r[i] + inertia[i]
+        out[i] = _weighted_value(i, r, start, af, inertia)
     return out
 
 
