@@ -158,7 +158,8 @@ def _bake_parser(commands) -> None:
     bake.add_argument("-o", "--output", metavar="FILE",
                       help="the stage to write, .usda, .usdc or .usdz (default: RESULT_DIR/<name>.<format>)")
     bake.add_argument("--format", choices=STAGE_FORMATS, help="stage format when no --output is given")
-    bake.add_argument("--curves", choices=CURVE_KINDS, help="centerlines as cubic Bezier or linear BasisCurves")
+    bake.add_argument("--curves", choices=CURVE_KINDS,
+                      help="centerlines as BasisCurves: cubic Bezier, Catmull-Rom or B-spline, linear, or none")
     bake.add_argument("--skin", action=argparse.BooleanOptionalAction, default=None,
                       help="the tube as a UsdSkel skinned mesh")
     bake.add_argument("--mesh", action=argparse.BooleanOptionalAction, default=None,

@@ -30,7 +30,7 @@ import numpy as np
 from .bake.choices import STAGE_FORMATS
 from .bake.options import BakeOptions
 from .bake.rods import BakedRod
-from .bake.sampling import bezier_points
+from .bake.basis import curve_points
 from .bake.skin import continuous, joint_scales, matrices, quaternions
 from .bake.space import Space
 from .bake.texture import png_bytes, stripe_image
@@ -198,18 +198,26 @@ def _extent(points: np.ndarray, pad: float = 0.0):
     return Vt.Vec3fArray.FromNumpy(box.astype(np.float32))
 
 
+def _basis_curves(stage, path, kind: str, closed: bool):
+    """A BasisCurves prim for curve points of `kind` (bake.basis): its type, basis and wrap."""
+    from pxr import UsdGeom
+
+    curves = UsdGeom.BasisCurves.Define(stage, path)
+    curves.CreateTypeAttr(UsdGeom.Tokens.linear if kind == "linear" else UsdGeom.Tokens.cubic)
+    curves.CreateBasisAttr(UsdGeom.Tokens.bezier if kind == "linear" else kind)
+    curves.CreateWrapAttr(UsdGeom.Tokens.periodic if closed else UsdGeom.Tokens.nonperiodic)
+    return curves
+
+
 def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
-    """The centerline as BasisCurves: Bezier control points from the samples and r' (exact for
-    straight references), or the samples as a polyline; normals i2, widths, strain and twist."""
+    """The centerline as BasisCurves: control points from the samples and r' (bake.basis:
+    Bezier, exact for straight references, Catmull-Rom or B-spline), or the samples as a
+    polyline; normals i2, widths, strain and twist per sample."""
     from pxr import Sdf, UsdGeom, Vt
 
     space, samples = options.space, rod.samples
-    curves = UsdGeom.BasisCurves.Define(stage, path)
-    bezier = options.curves == "bezier"
-    curves.CreateTypeAttr(UsdGeom.Tokens.cubic if bezier else UsdGeom.Tokens.linear)
-    curves.CreateBasisAttr(UsdGeom.Tokens.bezier)
-    curves.CreateWrapAttr(UsdGeom.Tokens.periodic if samples.closed else UsdGeom.Tokens.nonperiodic)
-    points = bezier_points(samples) if bezier else samples.positions
+    curves = _basis_curves(stage, path, options.curves, samples.closed)
+    points = curve_points(samples, options.curves)
     curves.CreateCurveVertexCountsAttr(Vt.IntArray([points.shape[1]]))
     # widths and normals per sample ("varying": one per segment end, the samples themselves)
     width = space.lengths(rod.section.height)  # the ribbon lies across i2, so its width is along i3
@@ -260,10 +268,7 @@ def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, o
     from pxr import UsdGeom, Vt
 
     space = options.space
-    curves = UsdGeom.BasisCurves.Define(stage, path)
-    curves.CreateTypeAttr(UsdGeom.Tokens.cubic if options.curves == "bezier" else UsdGeom.Tokens.linear)
-    curves.CreateBasisAttr(UsdGeom.Tokens.bezier)
-    curves.CreateWrapAttr(UsdGeom.Tokens.nonperiodic)
+    curves = _basis_curves(stage, path, options.curves, closed=False)
     first = points_at(0)
     count, n = first.shape[0], first.shape[1]
     curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(count, n, dtype=np.int32)))

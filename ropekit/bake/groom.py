@@ -1,9 +1,10 @@
 """Grooms for the stage: a groom's strands as one set of curves, its render strands blended from
 them frame by frame, and its root surface where its motion carries it.
 
-Curve points are cubic Bezier control points (or the samples, for linear curves) of every strand
-at every time sample. Render strands are blended from the guides' points: a blend of Bezier
-control points is the Bezier curve of the blended strand, so both curve kinds blend exactly.
+Curve points are the control points of the bake's curve kind (bake.basis: cubic Bezier,
+Catmull-Rom or B-spline, or the samples for linear curves) of every strand at every time sample.
+Render strands are blended from the guides' points: every kind's curve is affine in its points,
+so a blend of them is the curve of the blended strand, exactly.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from ..model.groom import Groom, interpolate
 from .rods import BakedRod
-from .sampling import bezier_points
+from .basis import curve_points
 
 
 @dataclass(frozen=True)
@@ -41,23 +42,26 @@ def bake_grooms(model, baked: list[BakedRod], times: np.ndarray,
     for groom in model.grooms:
         strands = [by_name[name] for name in groom.rods]
         used.update(groom.rods)
-        points = np.stack([bezier_points(r.samples) if curves == "bezier" else r.samples.positions
-                           for r in strands], axis=1)  # (T, G, n, 3)
+        points = np.stack([curve_points(r.samples, curves) for r in strands], axis=1)  # (T, G, n, 3)
+        roots = np.stack([r.samples.positions[:, 0] for r in strands], axis=1)  # (T, G, 3)
         surface = np.stack([groom.surface.vertices_at(float(t)) for t in times])
-        grooms.append(BakedGroom(groom.name, points, groom.widths, _render(groom, points, times),
+        grooms.append(BakedGroom(groom.name, points, groom.widths, _render(groom, points, roots, times),
                                  None if groom.render is None else _render_widths(groom), surface,
                                  groom.surface.faces))
     return grooms, [rod for rod in baked if rod.name not in used]
 
 
-def _render(groom: Groom, points: np.ndarray, times: np.ndarray) -> Callable[[int], np.ndarray] | None:
+def _render(groom: Groom, points: np.ndarray, roots: np.ndarray,
+            times: np.ndarray) -> Callable[[int], np.ndarray] | None:
+    """The render strands' curve points at time sample k, from the guides' `points` (T, G, n, 3)
+    and roots (T, G, 3), which a Catmull-Rom or B-spline curve's first point is not."""
     if groom.render is None:
         return None
     render = groom.render
 
     def frame(k: int) -> np.ndarray:
-        roots = groom.surface.placed(render.roots, float(times[k]))
-        return interpolate(render, points[k], roots)
+        render_roots = groom.surface.placed(render.roots, float(times[k]))
+        return interpolate(render, points[k], render_roots, roots[k])
 
     return frame
 

@@ -374,9 +374,11 @@ def _barycentric(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return weights / weights.sum(axis=1, keepdims=True)
 
 
-def interpolate(render: RenderStrands, guides: np.ndarray, render_roots: np.ndarray) -> np.ndarray:
+def interpolate(render: RenderStrands, guides: np.ndarray, render_roots: np.ndarray,
+                guide_roots: np.ndarray | None = None) -> np.ndarray:
     """Render strand points (R, n, 3): each render root plus the weighted blend of its guides'
-    shapes relative to their roots. `guides` (G, n, 3) are the guide strands' points (root
-    first) at one instant, `render_roots` (R, 3) the render roots at the same instant."""
-    offsets = guides - guides[:, :1, :]
+    shapes relative to their roots. `guides` (G, n, 3) are the guide strands' points at one
+    instant, `guide_roots` (G, 3) their roots (default: their first points), `render_roots`
+    (R, 3) the render roots at the same instant."""
+    offsets = guides - (guides[:, :1, :] if guide_roots is None else guide_roots[:, None, :])
     return render_roots[:, None, :] + np.einsum("rk,rknc->rnc", render.weights, offsets[render.guides])

@@ -949,7 +949,8 @@ BAKE = Table((
     Field("name", String(name=True), None, "",
           "File name of the stage, without the extension (default: the scene name)."),
     Field("curves", Choice(CURVE_KINDS), _BAKE_DEFAULTS.curves, "-",
-          'Centerlines as BasisCurves: `"bezier"` (cubic, exact from the elements), `"linear"` or `"none"`.'),
+          'Centerlines as BasisCurves: `"bezier"` (cubic, exact from the elements), `"catmullRom"` or `"bspline"` '
+          '(cubic through the samples, for renderers that want those bases), `"linear"` or `"none"`.'),
     Field("samples", Integer(1, 64), _BAKE_DEFAULTS.samples, "", "Samples (tube rings, curve points) per element."),
     Field("sides", Integer(3, 256), _BAKE_DEFAULTS.sides, "", "Segments around a round or elliptical section."),
     Field("joints", Choice(JOINT_PLACEMENTS), _BAKE_DEFAULTS.joints, "-",
