@@ -11,7 +11,11 @@ smallest to the largest count (1.0 is linear) and the issue's goal (1,000 strand
 under 60 s on 2 cores), extrapolated linearly from the largest count run.
 
     python scripts/bench/groom.py [--strands 10 30 100] [--duration 0.25] [--dt 0.004166667] [--tolerance 1e-3]
-                                  [--outputs]
+                                  [--outputs] [--render COUNT]
+
+With --render COUNT each row also times the USD bake of the result with COUNT render strands
+blended from the simulated ones, as cubic Bezier, Catmull-Rom and B-spline curves side by side
+(seconds per time sample and megabytes per time sample of the stage).
 
 With --outputs each row also times what a run writes after the solve, from the result: the
 node fields of result.npz (Trajectory.arrays: all strands of a time sample in one evaluation)
@@ -30,6 +34,7 @@ import json
 import math
 import os
 import platform
+import tempfile
 import time
 
 from ropekit.scene import scene_from_dict
@@ -41,9 +46,10 @@ GOAL_SECONDS, GOAL_STRANDS, GOAL_DURATION = 60.0, 1000, 2.0
 DT = 1 / 240
 
 
-def groom_scene(strands: int, duration: float, dt: float = DT, tolerance: float | None = None):
+def groom_scene(strands: int, duration: float, dt: float = DT, tolerance: float | None = None, render: int = 0):
     """The benchmark's scene; `tolerance`: Newton's relative residual tolerance (default: the
-    solver's, 1e-7; scripts/validation/groom_tolerances.py measures what looser ones cost)."""
+    solver's, 1e-7; scripts/validation/groom_tolerances.py measures what looser ones cost);
+    `render`: render strands blended from the simulated ones (none: 0)."""
     analysis = {"kind": "dynamic", "duration": duration, "fps": 24, "integrator": "generalized_alpha",
                 "rho_inf": 0.5, "adaptive": False, "dt": dt}
     if tolerance is not None:
@@ -56,6 +62,7 @@ def groom_scene(strands: int, duration: float, dt: float = DT, tolerance: float 
                          "curl_turns": 1.0, "seed": 1},
             "elements": 12, "width": 1e-4,
             "motion": {"kind": "spin", "axis": [0, 0, 1], "times": [0, 0.5, 1.0, 2.0], "omega": [0, 3, 0, 0]},
+            **({"render": {"count": render, "seed": 1}} if render else {}),
         }},
         "damping": {"alpha": 4.0},
         "analysis": analysis,
@@ -94,6 +101,30 @@ def output_timings(result, baseline_frames: int) -> dict:
             "node_fields_speedup": round(baseline / arrays, 1)}
 
 
+def render_timings(result, folder: str) -> dict:
+    """The USD bake of the result with its render strands, once per cubic basis: seconds in all
+    and per time sample, and the stage's size per time sample."""
+    from ropekit.bake.options import BakeOptions
+    from ropekit.bake.outputs import bake_usd
+
+    from ropekit.trajectory import Trajectory
+
+    # the first time sample alone, untimed: pxr's and the kernels' first use are not the bake's
+    first = Trajectory(result.model, result.time[:1], result.q[:1], poles=result.poles[:1],
+                       branches=result.branches[:1])
+    bake_usd(first, os.path.join(folder, "warm_up.usdc"), BakeOptions(skin=False), fps=24.0)
+    frames, out = len(result), {}
+    for kind in ("bezier", "catmullRom", "bspline"):
+        path = os.path.join(folder, f"groom_{kind}.usdc")
+        start = time.perf_counter()
+        bake_usd(result, path, BakeOptions(curves=kind, skin=False), fps=24.0)
+        wall = time.perf_counter() - start
+        out[f"bake_{kind}"] = {"seconds": round(wall, 2), "seconds_per_frame": round(wall / frames, 3),
+                               "megabytes_per_frame": round(os.path.getsize(path) / frames / 1e6, 1)}
+        os.remove(path)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--strands", type=int, nargs="+", default=[10, 30, 100])
@@ -104,10 +135,13 @@ def main() -> None:
     parser.add_argument("--outputs", action="store_true", help="also time the outputs' field sampling")
     parser.add_argument("--baseline-frames", type=int, default=2,
                         help="time samples for the one-strand-at-a-time baseline of --outputs")
+    parser.add_argument("--render", type=int, default=0, metavar="COUNT",
+                        help="also bake the result to USD with COUNT render strands, as Bezier, Catmull-Rom and "
+                             "B-spline curves (levels of detail)")
     args = parser.parse_args()
     rows = []
     for n in args.strands:
-        scene = groom_scene(n, args.duration, args.dt, args.tolerance)
+        scene = groom_scene(n, args.duration, args.dt, args.tolerance, args.render)
         start = time.perf_counter()
         result = solve_dynamic(scene.model, scene.analysis.settings)
         wall = time.perf_counter() - start
@@ -120,6 +154,9 @@ def main() -> None:
                "seconds_per_strand_step": wall / (n * steps)}
         if args.outputs:
             row.update(output_timings(result, args.baseline_frames))
+        if args.render:
+            with tempfile.TemporaryDirectory(prefix="ropekit-bench-groom-") as tmp:
+                row.update(render_strands=args.render, **render_timings(result, tmp))
         rows.append(row)
         print(json.dumps(row), flush=True)
     small, large = rows[0], rows[-1]
