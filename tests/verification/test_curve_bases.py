@@ -69,17 +69,18 @@ def test_bspline_is_the_complete_cubic_spline_within_its_error_bound():
 
 
 def test_catmull_rom_converges_at_third_order_within_its_error_bound():
-    """Catmull-Rom takes each interior derivative as (r_(i+1) - r_(i-1)) / 2 = h r' + h^3 r''' / 6
-    + O(h^5), so each segment is the cubic Hermite interpolant (error at most h^4 max|f''''| / 384)
-    plus its derivative errors times the Hermite tangent basis (at most 4/27): per component,
-    error <= h^4 max|f''''| / 384 + 4/27 (h^3 / 6 max|f'''| + h^5 / 120 max|f'''''|) (the ends'
-    derivatives are exact). For the helix |x'''| = R / k^3, |x''''| = R / k^4, |x'''''| = R / k^5.
-    Checked at 16 to 128 intervals, with rates above 2.8 (third order)."""
+    """Catmull-Rom takes each interior derivative as (r_(i+1) - r_(i-1)) / 2, which differs from
+    h r' by h^3 r'''(xi) / 6 (Taylor's theorem), so each segment is the cubic Hermite interpolant
+    (error at most h^4 max|f''''| / 384) plus its two derivative errors times the Hermite
+    tangent bases t (1 - t)^2 and t^2 (1 - t), whose magnitudes sum to t (1 - t) <= 1/4: per
+    component, error <= h^4 max|f''''| / 384 + h^3 max|f'''| / 24 (the ends' derivatives are
+    exact). For the helix |x'''| = R / k^3 and |x''''| = R / k^4. Checked at 16 to 128
+    intervals, with rates above 2.8 (third order)."""
     errors = []
     for intervals in (16, 32, 64, 128):
         h = LENGTH / intervals
         error = parametric_errors("catmullRom", intervals)
-        bound = h**4 * R / K**4 / 384.0 + 4.0 / 27.0 * (h**3 * R / K**3 / 6.0 + h**5 * R / K**5 / 120.0)
+        bound = h**4 * R / K**4 / 384.0 + h**3 * R / K**3 / 24.0
         assert error[0] <= bound and error[1] <= bound, (intervals, error, bound)
         errors.append(error[:2].max())
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
