@@ -172,6 +172,8 @@ def _bake_parser(commands) -> None:
     bake.add_argument("--fps", type=float, metavar="FPS", help="time codes per second")
     bake.add_argument("--stripes", action=argparse.BooleanOptionalAction, default=None,
                       help="a stripe texture that shows the twist")
+    bake.add_argument("--clip-frames", type=int, metavar="N",
+                      help="a groom's curves in value-clip layers of N time samples each, beside the stage")
     bake.add_argument("--export", metavar="FILE",
                       help="instead of a stage, write the tubes of one frame to FILE (.glb, .obj or .ply)")
     bake.add_argument("--frame", type=int, default=-1, metavar="N",
@@ -373,7 +375,7 @@ def _bake(args: argparse.Namespace) -> int:
     options = run.scene.output.bake.with_changes(
         format=args.format, curves=args.curves, skin=args.skin, mesh=args.mesh, samples=args.samples,
         sides=args.sides, joints=args.joints, up_axis=args.up_axis, meters_per_unit=args.meters_per_unit,
-        fps=args.fps, stripes=args.stripes)
+        fps=args.fps, stripes=args.stripes, clip_frames=args.clip_frames)
     start = time.perf_counter()
     if args.export is not None:
         export_frame(run.trajectory, args.export, args.frame, options)

@@ -79,8 +79,10 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
     with optional `colliders` (name -> trimesh.Trimesh, metres, Z up) and baked grooms
     (bake.groom.BakedGroom). A collider named in `collider_motions` (name -> vertices (V, 3) [m]
     as a function of time [s], model.colliders.display_motions) gets time-sampled points at
-    every time code. The file appears complete or not at all: it is written to a temporary name
-    in the target folder, then renamed."""
+    every time code. With `options.clip_frames`, the grooms' curves' samples go into value-clip
+    layers in the folder <stem>_clips beside the stage (inside a .usdz). The file appears
+    complete or not at all: it is written to a temporary name in the target folder, then renamed
+    (the clips' folder first, replacing an earlier one)."""
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in STAGE_FORMATS:
@@ -92,14 +94,20 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
     folder = os.path.dirname(os.path.abspath(path))
     stem = os.path.splitext(os.path.basename(path))[0]
     texture = f"{stem}_stripes.png" if options.stripes else None
-    stage = _build(rods, timing, options, texture, colliders or {}, grooms, collider_motions or {})
     work = tempfile.mkdtemp(dir=folder, prefix=f".tmp-{stem}-")
     try:
+        clips = Clips(os.path.join(work, f"{stem}_clips"), f"{stem}_clips", options.clip_frames) \
+            if options.clip_frames and grooms else None
+        stage = _build(rods, timing, options, texture, colliders or {}, grooms, collider_motions or {}, clips)
         layer_ext = "usdc" if ext == "usdz" else ext
         layer = os.path.join(work, f"{stem}.{layer_ext}")
         if not stage.GetRootLayer().Export(layer):
             raise BakeError(f"{path}: usd-core could not write the stage")
+        if clips is not None:
+            clips.author(layer)
         moves = [(layer, path)]
+        if clips is not None and os.path.isdir(clips.folder):
+            moves.insert(0, (clips.folder, os.path.join(folder, clips.name)))
         if texture:
             with open(os.path.join(work, texture), "wb") as fh:
                 fh.write(png_bytes(stripe_image()))
@@ -114,10 +122,23 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
                 raise BakeError(f"{path}: usd-core could not write the usdz package")
             moves = [(package, path)]
         for src, dst in moves:
+            if os.path.isdir(src):  # the clips' folder, before the stage that names its layers
+                _replace_folder(src, dst)
+                continue
             os.chmod(src, 0o666 & ~_umask())
             os.replace(src, dst)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def _replace_folder(src: str, dst: str) -> None:
+    """Move the folder src to dst, replacing an earlier bake's folder there."""
+    os.chmod(src, 0o777 & ~_umask())
+    for name in os.listdir(src):
+        os.chmod(os.path.join(src, name), 0o666 & ~_umask())
+    if os.path.isdir(dst):
+        shutil.rmtree(dst)
+    os.replace(src, dst)
 
 
 def _umask() -> int:
@@ -127,8 +148,9 @@ def _umask() -> int:
 
 
 def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: str | None, colliders: dict,
-           grooms: Sequence = (), collider_motions: dict | None = None):
-    """The stage in memory: its metadata, each rod's prims and material, the grooms, the colliders."""
+           grooms: Sequence = (), collider_motions: dict | None = None, clips: Clips | None = None):
+    """The stage in memory: its metadata, each rod's prims and material, the grooms (their curves'
+    samples in value-clip layers when `clips` is given), the colliders."""
     from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
     space = options.space
@@ -160,7 +182,7 @@ def _build(rods: list[BakedRod], timing: Timing, options: BakeOptions, texture: 
             gprim.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(*options.color)]))
     groom_names = prim_names([g.name for g in grooms])
     for groom in grooms:
-        _groom(stage, Sdf.Path(GROOMS).AppendChild(groom_names[groom.name]), groom, codes, options)
+        _groom(stage, Sdf.Path(GROOMS).AppendChild(groom_names[groom.name]), groom, codes, options, clips)
     collider_names = prim_names(list(colliders))
     for name, mesh in colliders.items():
         prim = write_static_mesh(stage, Sdf.Path(COLLIDERS).AppendChild(collider_names[name]), mesh, space)
@@ -247,10 +269,10 @@ def _curves(stage, path, rod: BakedRod, codes, options: BakeOptions):
     return curves
 
 
-def _groom(stage, path, groom, codes, options: BakeOptions) -> None:
+def _groom(stage, path, groom, codes, options: BakeOptions, clips: Clips | None = None) -> None:
     """A groom as GROOM/strands (one BasisCurves prim, every strand a curve), GROOM/render (the
     render strands, when there are any) and GROOM/root (the root surface, time-sampled when it
-    moves); widths per vertex."""
+    moves); widths per vertex; the curves' samples in value clips when `clips` is given."""
     from pxr import Gf, UsdGeom, Vt
 
     space = options.space
@@ -259,17 +281,21 @@ def _groom(stage, path, groom, codes, options: BakeOptions) -> None:
             UsdGeom.Xform.Define(stage, parent)
     UsdGeom.Xform.Define(stage, path).GetPrim().SetCustomDataByKey("ropekit:groom", groom.name)
     frames = groom.points.shape[0]
-    _curve_set(stage, path.AppendChild("strands"), lambda k: groom.points[k], groom.widths, frames, codes, options)
+    _curve_set(stage, path.AppendChild("strands"), lambda k: groom.points[k], groom.widths, frames, codes, options,
+               clips)
     if groom.render is not None:
-        _curve_set(stage, path.AppendChild("render"), groom.render, groom.render_widths, frames, codes, options)
+        _curve_set(stage, path.AppendChild("render"), groom.render, groom.render_widths, frames, codes, options,
+                   clips)
     root = _mesh(stage, path.AppendChild("root"), groom.surface[0], groom.faces, space)
     root.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(Vt.Vec3fArray([Gf.Vec3f(0.8, 0.7, 0.6)]))
     if not np.all(groom.surface == groom.surface[:1]):
         _time_sampled_points(root, lambda k: groom.surface[k], codes, space)
 
 
-def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, options: BakeOptions):
-    """Many curves in one BasisCurves prim: `points_at(k)` (curves, n, 3) [m] at time sample k."""
+def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, options: BakeOptions,
+               clips: Clips | None = None):
+    """Many curves in one BasisCurves prim: `points_at(k)` (curves, n, 3) [m] at time sample k;
+    the points and extents in value-clip layers when `clips` is given."""
     from pxr import UsdGeom, Vt
 
     space = options.space
@@ -282,11 +308,86 @@ def _curve_set(stage, path, points_at, widths: np.ndarray, frames: int, codes, o
     curves.CreateWidthsAttr(_floats(vertex_widths))  # constant in time
     points_attr, extent_attr = curves.CreatePointsAttr(), curves.CreateExtentAttr()
     pad = 0.5 * float(vertex_widths.max())
-    for k, code in enumerate(codes[:frames]):
+
+    def sample(k: int):
         p = space.points((first if k == 0 else points_at(k)).reshape(-1, 3))
-        points_attr.Set(_f3(p), code)
-        extent_attr.Set(_extent(p, pad), code)
+        return _f3(p), _extent(p, pad)
+
+    if clips is not None:
+        clips.write(curves.GetPrim(), sample, codes[:frames])
+        return curves
+    for k, code in enumerate(codes[:frames]):
+        points, extent = sample(k)
+        points_attr.Set(points, code)
+        extent_attr.Set(extent, code)
     return curves
+
+
+class Clips:
+    """Value clips (USD's clips metadata) for the time samples of large prims: `per_clip` time
+    codes per layer, written at once into `folder` (the bake's work folder, later moved beside
+    the stage as `name`), so that a bake holds one layer's samples in memory, not the whole
+    run's (100,000 render strands as Bezier curves: 176 MB a time sample). The stage keeps each
+    prim's other attributes and the clip metadata, which names the layers by paths relative to
+    it; the metadata is authored on the written stage file (`author`), not on the stage in
+    memory, where usd-core would look for the layers beside an anonymous layer and warn."""
+
+    def __init__(self, folder: str, name: str, per_clip: int) -> None:
+        self.folder, self.name, self.per_clip = folder, name, int(per_clip)
+        self.sets: list[tuple[str, dict]] = []  # (prim path, its clips' "default" clip set)
+
+    def write(self, prim, sample, codes) -> None:
+        """`prim`'s points and extent, sample(k) -> (points, extent) at codes[k], into layers of
+        per_clip codes each, with a manifest layer that declares them."""
+        from pxr import Gf, Sdf, Vt
+
+        os.makedirs(self.folder, exist_ok=True)
+        path = prim.GetPath()
+        base = str(path).strip("/").replace("/", ".")
+        attributes = (("points", Sdf.ValueTypeNames.Point3fArray), ("extent", Sdf.ValueTypeNames.Float3Array))
+        assets, active = [], []
+        for first in range(0, len(codes), self.per_clip):
+            name = f"{base}.{len(assets):04d}.usdc"
+            layer, specs = self._layer(name, path, attributes)
+            for k in range(first, min(first + self.per_clip, len(codes))):
+                for spec, value in zip(specs, sample(k)):
+                    layer.SetTimeSample(spec.path, codes[k].GetValue(), value)
+            self._save(layer, name)
+            active.append(Gf.Vec2d(codes[first].GetValue(), len(assets)))
+            assets.append(f"./{self.name}/{name}")
+            del layer, specs  # this layer's samples leave memory before the next layer's arrive
+        manifest = f"{base}.manifest.usda"
+        layer, _ = self._layer(manifest, path, attributes)
+        self._save(layer, manifest)
+        self.sets.append((str(path), {
+            "active": Vt.Vec2dArray(active), "assetPaths": Sdf.AssetPathArray(assets),
+            "manifestAssetPath": Sdf.AssetPath(f"./{self.name}/{manifest}"), "primPath": str(path),
+            "times": Vt.Vec2dArray([Gf.Vec2d(c.GetValue(), c.GetValue()) for c in codes])}))
+
+    def author(self, stage_file: str) -> None:
+        """The clip metadata of every prim written, on the stage file `stage_file` (saved again)."""
+        from pxr import Sdf
+
+        layer = Sdf.Layer.FindOrOpen(stage_file)
+        for path, clip_set in self.sets:
+            layer.GetPrimAtPath(path).SetInfo("clips", {"default": clip_set})
+        if not layer.Save():
+            raise BakeError(f"{stage_file}: usd-core could not write the stage's clip metadata")
+
+    def _layer(self, name: str, path, attributes):
+        """A new layer in the folder with an `over` of the prim at `path` declaring `attributes`."""
+        from pxr import Sdf
+
+        layer = Sdf.Layer.CreateNew(os.path.join(self.folder, name))
+        if layer is None:
+            raise BakeError(f"{os.path.join(self.folder, name)}: usd-core could not create the clip layer")
+        spec = Sdf.CreatePrimInLayer(layer, path)
+        spec.specifier = Sdf.SpecifierOver
+        return layer, [Sdf.AttributeSpec(spec, key, kind) for key, kind in attributes]
+
+    def _save(self, layer, name: str) -> None:
+        if not layer.Save():
+            raise BakeError(f"{os.path.join(self.folder, name)}: usd-core could not write the clip layer")
 
 
 def _tube_mesh(stage, path, rod: BakedRod, points: np.ndarray | None, normals: np.ndarray | None):

@@ -31,6 +31,7 @@ class BakeOptions:
     color: tuple[float, float, float] = (0.72, 0.52, 0.32)  # linear RGB in [0, 1]
     roughness: float = 0.6
     stripes: bool = False  # a stripe texture along the rod that shows its twist
+    clip_frames: int = 0  # time samples per value-clip layer of a groom's curves (0: all in the stage)
 
     def __post_init__(self) -> None:
         for key, choices in (("format", STAGE_FORMATS), ("curves", CURVE_KINDS), ("joints", JOINT_PLACEMENTS),
@@ -41,7 +42,7 @@ class BakeOptions:
         for key in ("skin", "mesh", "stripes"):
             if not isinstance(getattr(self, key), bool):
                 raise BakeError(f"{key} must be true or false, got {getattr(self, key)!r}")
-        for key, least in (("samples", 1), ("sides", 3)):
+        for key, least in (("samples", 1), ("sides", 3), ("clip_frames", 0)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < least:
                 raise BakeError(f"{key} must be an integer >= {least}, got {value!r}")

@@ -965,6 +965,9 @@ BAKE = Table((
     Field("roughness", UNIT_INTERVAL, _BAKE_DEFAULTS.roughness, "-", "Material roughness."),
     Field("stripes", Boolean(), _BAKE_DEFAULTS.stripes, "-",
           "A stripe texture along the tube that shows its twist (a PNG next to the stage)."),
+    Field("clip_frames", Integer(0, 1_000_000), _BAKE_DEFAULTS.clip_frames, "",
+          "Time samples per value-clip layer of a groom's curves, in a folder next to the stage, so that a large "
+          "groom's bake holds one layer's samples in memory at a time (0: every sample in the stage itself)."),
 ), doc="How the USD stage of `usd = true` is written (see docs/bake.md).")
 
 _RENDER_DEFAULTS = PreviewOptions()

@@ -1,6 +1,7 @@
 """Catmull-Rom and B-spline curves from a rod's samples (ropekit.bake.basis): their error
 against a closed-form helix, and the curves a bake writes, read back from USD and evaluated with
-the textbook basis matrices (test_usd_centerline.matrix_form), for ropes, rings and grooms."""
+the textbook basis matrices (test_usd_centerline.matrix_form), for ropes, rings and grooms; and a
+groom's curves written into value clips."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from ropekit.bake.sampling import RodSamples
 
 from bake_models import pendulum, ring
 from test_usd_centerline import matrix_form
+from test_usd_stage import findings
 
 # the helix r(s) = (R cos(s/k), R sin(s/k), c s/k), k = sqrt(R^2 + c^2): s is its arc length
 R, C = 0.3, 0.1
@@ -99,6 +101,7 @@ def test_written_curves_pass_through_the_samples(tmp_path, kind, model, prim):
     path = tmp_path / "curves.usda"
     bake_usd(trajectory, path, BakeOptions(curves=kind))
     stage = Usd.Stage.Open(str(path))  # held: its prims are valid only while it lives
+    assert findings(stage) == []
     curves = UsdGeom.BasisCurves(stage.GetPrimAtPath(prim))
     rod = trajectory.model.rods[0]
     closed = rod.closed
@@ -145,6 +148,7 @@ def test_groom_curves_and_render_strands_start_at_their_roots(tmp_path, kind):
                                   for name in groom.rods]),
              "render": groom.render.roots}  # the head does not move
     stage = Usd.Stage.Open(str(out / "bases.usda"))
+    assert findings(stage) == []
     for name, expected in roots.items():
         curves = UsdGeom.BasisCurves(stage.GetPrimAtPath(f"/World/grooms/hair/{name}"))
         assert curves.GetBasisAttr().Get() == kind
@@ -155,3 +159,46 @@ def test_groom_curves_and_render_strands_start_at_their_roots(tmp_path, kind):
         starts = np.array([matrix_form(p, kind, False, np.array([0.0]))[0, 0] for p in points])
         np.testing.assert_allclose(starts, expected, rtol=0, atol=1e-7)
         assert np.all(np.linalg.norm(points[:, 0], axis=1) < np.linalg.norm(expected, axis=1) - 1e-4)
+
+
+def _groom_run(tmp_path, bake: dict, name: str = "bases", frames: int = 5):
+    """A 12-strand groom with 40 render strands on a sphere of radius 0.1 m, swinging under
+    gravity for `frames` - 1 frames at 40 fps, baked as usda with the `bake` options."""
+    from ropekit.run import run_scene
+    from ropekit.scene import scene_from_dict
+
+    doc = {"scene": {"name": name, "gravity": [0, 0, -9.81]},
+           "grooms": {"hair": {"root": {"kind": "sphere", "center": [0, 0, 0], "radius": 0.1},
+                               "generate": {"count": 12, "length": 0.05, "curl_radius": 0.002, "curl_turns": 1.0,
+                                            "seed": 3},
+                               "elements": 4, "render": {"count": 40, "seed": 1}}},
+           "analysis": {"kind": "dynamic", "duration": (frames - 1) / 40, "fps": 40},
+           "output": {"usd": True, "mcap": False, "bake": {"format": "usda", **bake}}}
+    out = tmp_path / name
+    run_scene(scene_from_dict(doc, source=str(tmp_path / f"{name}.toml")), out)
+    return out / f"{name}.usda"
+
+
+def test_groom_curves_in_value_clips_resolve_to_the_same_samples(tmp_path):
+    """With `clip_frames = 2`, a groom's strands and render strands keep their time samples in
+    value-clip layers beside the stage (5 frames: 3 layers and a manifest per prim), none in
+    the stage itself; read through the clips, every point and extent at every time code is the
+    same as in the stage baked without clips, to the bit, and both stages validate."""
+    plain = _groom_run(tmp_path, {}, "plain")
+    clipped = _groom_run(tmp_path, {"clip_frames": 2}, "clipped")
+    folder = clipped.parent / "clipped_clips"
+    for prim in ("strands", "render"):
+        base = f"World.grooms.hair.{prim}"
+        assert sorted(p.name for p in folder.glob(f"{base}.*")) == \
+            [f"{base}.{k:04d}.usdc" for k in range(3)] + [f"{base}.manifest.usda"]
+    a, b = Usd.Stage.Open(str(plain)), Usd.Stage.Open(str(clipped))
+    assert findings(a) == [] and findings(b) == []
+    for prim in ("strands", "render"):
+        path = f"/World/grooms/hair/{prim}"
+        root = b.GetRootLayer().GetAttributeAtPath(f"{path}.points")
+        assert root is not None and not root.HasInfo("timeSamples")  # the samples are in the clips
+        for name in ("points", "extent"):
+            x, y = a.GetPrimAtPath(path).GetAttribute(name), b.GetPrimAtPath(path).GetAttribute(name)
+            assert x.GetTimeSamples() == y.GetTimeSamples() and len(x.GetTimeSamples()) == 5
+            for t in x.GetTimeSamples():
+                assert np.array_equal(np.array(x.Get(t)), np.array(y.Get(t)))
