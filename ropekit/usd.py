@@ -106,8 +106,6 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
         if clips is not None:
             clips.author(layer)
         moves = [(layer, path)]
-        if clips is not None and os.path.isdir(clips.folder):
-            moves.insert(0, (clips.folder, os.path.join(folder, clips.name)))
         if texture:
             with open(os.path.join(work, texture), "wb") as fh:
                 fh.write(png_bytes(stripe_image()))
@@ -120,11 +118,10 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
             package = os.path.join(work, f"{stem}.usdz")
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(layer), package):
                 raise BakeError(f"{path}: usd-core could not write the usdz package")
-            moves = [(package, path)]
+            moves = [(package, path)]  # the package holds the clips' layers too
+        elif clips is not None:  # the clips' folder before the stage that names its layers
+            _replace_folder(clips.folder, os.path.join(folder, clips.name))
         for src, dst in moves:
-            if os.path.isdir(src):  # the clips' folder, before the stage that names its layers
-                _replace_folder(src, dst)
-                continue
             os.chmod(src, 0o666 & ~_umask())
             os.replace(src, dst)
     finally:

@@ -74,34 +74,21 @@ def bspline_points(r: np.ndarray, start: np.ndarray, end: np.ndarray, closed: bo
         eigenvalues = (4.0 + 2.0 * np.cos(2.0 * np.pi * np.arange(n // 2 + 1) / n)) / 6.0
         c = np.fft.irfft(np.fft.rfft(r, axis=-2) / eigenvalues[:, None], n=n, axis=-2)
         return np.roll(c, 1, axis=-2)
+    from scipy.linalg import solve_banded
+
     # the end conditions (c_1 - c_-1) / 2 = start and (c_n - c_(n-2)) / 2 = end eliminate the
     # phantoms and leave a tridiagonal system for c_0 .. c_(n-1): rows (4, 2) / 6 and (2, 4) / 6
-    # at its ends, (1, 4, 1) / 6 inside; diagonally dominant, so eliminated without pivoting
+    # at its ends, (1, 4, 1) / 6 inside, every strand's and time sample's right-hand sides at once
     rhs = 6.0 * r
     rhs[..., 0, :] += 2.0 * start
     rhs[..., -1, :] -= 2.0 * end
-    upper = np.ones(n)
-    lower = np.ones(n)
-    upper[0] = lower[-1] = 2.0
-    c = _tridiagonal(lower, np.full(n, 4.0), upper, rhs)
+    bands = np.ones((3, n))  # superdiagonal, diagonal, subdiagonal (solve_banded's layout)
+    bands[1] = 4.0
+    if n > 1:
+        bands[0, 1] = bands[2, -2] = 2.0
+    columns = np.moveaxis(rhs, -2, 0)
+    c = np.moveaxis(solve_banded((1, 1), bands, columns.reshape(n, -1)).reshape(columns.shape), 0, -2)
     before = c[..., 1, :] - 2.0 * start
     after = c[..., -2, :] + 2.0 * end
     return np.concatenate([before[..., None, :], c, after[..., None, :]], axis=-2)
 
-
-def _tridiagonal(lower: np.ndarray, diagonal: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """x with lower[i] x[i-1] + diagonal[i] x[i] + upper[i] x[i+1] = rhs[i] along axis -2 (Thomas
-    elimination, every right-hand side at once)."""
-    n = len(diagonal)
-    pivot = np.empty(n)
-    y = np.empty_like(rhs)
-    pivot[0], y[..., 0, :] = diagonal[0], rhs[..., 0, :]
-    for i in range(1, n):
-        m = lower[i] / pivot[i - 1]
-        pivot[i] = diagonal[i] - m * upper[i - 1]
-        y[..., i, :] = rhs[..., i, :] - m * y[..., i - 1, :]
-    x = np.empty_like(rhs)
-    x[..., -1, :] = y[..., -1, :] / pivot[-1]
-    for i in range(n - 2, -1, -1):
-        x[..., i, :] = (y[..., i, :] - upper[i] * x[..., i + 1, :]) / pivot[i]
-    return x

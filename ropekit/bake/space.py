@@ -42,8 +42,8 @@ class Space:
         return 1.0 / self.meters_per_unit
 
     def points(self, x: np.ndarray) -> np.ndarray:
-        """Positions (..., 3) [m] in file units and axes (x itself in metres, Z up, as vectors
-        returns v: a copy costs 0.17 s a frame of 100,000 render strands)."""
+        """Positions (..., 3) [m] in file units and axes; x itself, not a copy, in metres with Z up
+        (as `vectors` returns v): the copy cost 0.17 s a frame of 100,000 render strands."""
         v = self.vectors(x)
         return v if self.meters_per_unit == 1.0 else self.scale * v
 

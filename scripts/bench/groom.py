@@ -106,7 +106,6 @@ def render_timings(result, folder: str) -> dict:
     and per time sample, and the stage's size per time sample."""
     from ropekit.bake.options import BakeOptions
     from ropekit.bake.outputs import bake_usd
-
     from ropekit.trajectory import Trajectory
 
     # the first time sample alone, untimed: pxr's and the kernels' first use are not the bake's

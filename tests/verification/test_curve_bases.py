@@ -121,46 +121,6 @@ def test_written_curves_pass_through_the_samples(tmp_path, kind, model, prim):
         np.testing.assert_allclose(curve[-1, 1], expected[0] if closed else expected[-1], rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("kind", ["catmullRom", "bspline"])
-def test_groom_curves_and_render_strands_start_at_their_roots(tmp_path, kind):
-    """A groom baked as Catmull-Rom or B-spline curves, with render strands: every strand's curve
-    starts at its root (the solved strand's first point) and every render strand's curve at its
-    render root on the head, although the first control point of each is a phantom inside the
-    head: the render strands are blended relative to their guides' roots, not to those points.
-    Within the float32 round-off of the file (coordinates about 0.1 m: 1e-7 m)."""
-    from ropekit.result import load_run
-    from ropekit.run import run_scene
-    from ropekit.scene import scene_from_dict
-
-    doc = {"scene": {"name": "bases", "gravity": [0, 0, -9.81]},
-           "grooms": {"hair": {"root": {"kind": "sphere", "center": [0, 0, 0], "radius": 0.1},
-                               "generate": {"count": 12, "length": 0.05, "curl_radius": 0.002, "curl_turns": 1.0,
-                                            "seed": 3},
-                               "elements": 4, "render": {"count": 40, "seed": 1}}},
-           "analysis": {"kind": "static", "load_steps": 1},
-           "output": {"usd": True, "mcap": False, "bake": {"format": "usda", "curves": kind}}}
-    scene = scene_from_dict(doc, source=str(tmp_path / "groom.toml"))
-    out = tmp_path / "out"
-    run_scene(scene, out)
-    trajectory = load_run(out).trajectory
-    groom = scene.model.grooms[0]
-    roots = {"strands": np.array([trajectory.sample(name, [0.0], frame=len(trajectory) - 1).positions[0]
-                                  for name in groom.rods]),
-             "render": groom.render.roots}  # the head does not move
-    stage = Usd.Stage.Open(str(out / "bases.usda"))
-    assert findings(stage) == []
-    for name, expected in roots.items():
-        curves = UsdGeom.BasisCurves(stage.GetPrimAtPath(f"/World/grooms/hair/{name}"))
-        assert curves.GetBasisAttr().Get() == kind
-        counts = np.array(curves.GetCurveVertexCountsAttr().Get())
-        assert len(counts) == len(expected) and np.all(counts == 4 * BakeOptions().samples + 1 + 2)
-        code = curves.GetPointsAttr().GetTimeSamples()[-1]
-        points = np.array(curves.GetPointsAttr().Get(code), dtype=float).reshape(len(counts), counts[0], 3)
-        starts = np.array([matrix_form(p, kind, False, np.array([0.0]))[0, 0] for p in points])
-        np.testing.assert_allclose(starts, expected, rtol=0, atol=1e-7)
-        assert np.all(np.linalg.norm(points[:, 0], axis=1) < np.linalg.norm(expected, axis=1) - 1e-4)
-
-
 def _groom_run(tmp_path, bake: dict, name: str = "bases", frames: int = 5):
     """A 12-strand groom with 40 render strands on a sphere of radius 0.1 m, swinging under
     gravity for `frames` - 1 frames at 40 fps, baked as usda with the `bake` options."""
@@ -177,6 +137,35 @@ def _groom_run(tmp_path, bake: dict, name: str = "bases", frames: int = 5):
     out = tmp_path / name
     run_scene(scene_from_dict(doc, source=str(tmp_path / f"{name}.toml")), out)
     return out / f"{name}.usda"
+
+
+@pytest.mark.parametrize("kind", ["catmullRom", "bspline"])
+def test_groom_curves_and_render_strands_start_at_their_roots(tmp_path, kind):
+    """A groom baked as Catmull-Rom or B-spline curves, with render strands: every strand's curve
+    starts at its root (the solved strand's first point) and every render strand's curve at its
+    render root on the head, although the first control point of each is a phantom inside the
+    head: the render strands are blended relative to their guides' roots, not to those points.
+    Within the float32 round-off of the file (coordinates about 0.1 m: 1e-7 m)."""
+    from ropekit.result import load_run
+
+    stage_file = _groom_run(tmp_path, {"curves": kind})
+    trajectory = load_run(stage_file.parent).trajectory
+    groom = trajectory.model.grooms[0]
+    roots = {"strands": np.array([trajectory.sample(name, [0.0], frame=len(trajectory) - 1).positions[0]
+                                  for name in groom.rods]),
+             "render": groom.render.roots}  # the head does not move
+    stage = Usd.Stage.Open(str(stage_file))
+    assert findings(stage) == []
+    for name, expected in roots.items():
+        curves = UsdGeom.BasisCurves(stage.GetPrimAtPath(f"/World/grooms/hair/{name}"))
+        assert curves.GetBasisAttr().Get() == kind
+        counts = np.array(curves.GetCurveVertexCountsAttr().Get())
+        assert len(counts) == len(expected) and np.all(counts == 4 * BakeOptions().samples + 1 + 2)
+        code = curves.GetPointsAttr().GetTimeSamples()[-1]
+        points = np.array(curves.GetPointsAttr().Get(code), dtype=float).reshape(len(counts), counts[0], 3)
+        starts = np.array([matrix_form(p, kind, False, np.array([0.0]))[0, 0] for p in points])
+        np.testing.assert_allclose(starts, expected, rtol=0, atol=1e-7)
+        assert np.all(np.linalg.norm(points[:, 0], axis=1) < np.linalg.norm(expected, axis=1) - 1e-4)
 
 
 def test_groom_curves_in_value_clips_resolve_to_the_same_samples(tmp_path):
@@ -202,3 +191,4 @@ def test_groom_curves_in_value_clips_resolve_to_the_same_samples(tmp_path):
             assert x.GetTimeSamples() == y.GetTimeSamples() and len(x.GetTimeSamples()) == 5
             for t in x.GetTimeSamples():
                 assert np.array_equal(np.array(x.Get(t)), np.array(y.Get(t)))
+
