@@ -113,7 +113,10 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
         if ext == "usdz":
             # the package's zip headers carry its files' modification times: pin them, so the same
             # scene gives the same bytes
-            for src, _ in moves:
+            packed = [src for src, _ in moves]
+            if clips is not None:
+                packed += [os.path.join(clips.folder, name) for name in os.listdir(clips.folder)]
+            for src in packed:
                 os.utime(src, (315532800, 315532800))  # 1980-01-01, the zip format's epoch
             package = os.path.join(work, f"{stem}.usdz")
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(layer), package):

@@ -192,3 +192,25 @@ def test_groom_curves_in_value_clips_resolve_to_the_same_samples(tmp_path):
             for t in x.GetTimeSamples():
                 assert np.array_equal(np.array(x.Get(t)), np.array(y.Get(t)))
 
+
+def test_a_usdz_with_value_clips_is_the_same_bytes_every_time(tmp_path):
+    """A groom's result baked twice into .usdz packages with `clip_frames = 2` gives the same
+    bytes (the clips' layers are packed with pinned modification times, as the stage is), and the
+    packaged stage reads every render strand point through its clips."""
+    import time
+
+    from ropekit.result import load_run
+
+    trajectory = load_run(_groom_run(tmp_path, {}, "plain").parent).trajectory
+    options = BakeOptions(format="usdz", clip_frames=2)
+    packages = []
+    for name in ("first", "second"):
+        path = tmp_path / name / "groom.usdz"
+        path.parent.mkdir()
+        bake_usd(trajectory, path, options, fps=40.0)
+        packages.append(path.read_bytes())
+        time.sleep(1.1)  # a later second: unpinned modification times would differ
+    assert packages[0] == packages[1]
+    stage = Usd.Stage.Open(str(tmp_path / "first" / "groom.usdz"))
+    points = stage.GetPrimAtPath("/World/grooms/hair/render").GetAttribute("points")
+    assert points.GetTimeSamples() == [0.0, 1.0, 2.0, 3.0, 4.0] and points.Get(4.0) is not None
