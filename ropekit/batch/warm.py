@@ -15,14 +15,22 @@ program reading them waited.
 
 from __future__ import annotations
 
-import atexit
-import os
+import gc
 
-import numba
+_COLLECTING = gc.isenabled()
+# The imports below and the scene create about 180,000 objects that live as long as
+# the server. The collector, on, scans them again and again as they come (about 300 passes):
+# the server was ready 0.15 s later, one sixth of its start, which every batch waits for.
+gc.disable()
 
-from .. import run  # noqa: F401  (the solvers, when the scene does not run)
-from .executors import SERVER_MARK
-from .job import COMPLETED, run_job
+import atexit  # noqa: E402
+import os  # noqa: E402
+
+import numba  # noqa: E402
+
+from .. import run  # noqa: E402, F401  (the solvers, when the scene does not run)
+from .executors import SERVER_MARK  # noqa: E402
+from .job import COMPLETED, run_job  # noqa: E402
 
 SCENE = {
     "scene": {"name": "warm_up", "gravity": [0, 0, -9.81]},
@@ -63,6 +71,12 @@ def warm_up() -> bool:
 
 WARMED = warm_up()
 """Whether the scene ran (else the server has only imported)."""
+
+# what is loaded now stays for the server's life: the collector leaves it alone from here on, in
+# the server and in every worker forked from it (whose pages it would otherwise touch and copy)
+gc.freeze()
+if _COLLECTING:
+    gc.enable()
 
 if os.environ.pop(SERVER_MARK, None) == "1":  # this process is the fork server
     # its workers, forked later, neither see the mark nor run exit handlers (they leave by os._exit)

@@ -71,3 +71,18 @@ def test_the_fork_server_leaves_without_the_interpreter_teardown(server):
     module exits normally."""
     out = _python(EXIT, **SINGLE_THREAD, **({SERVER_MARK: "1"} if server else {})).splitlines()
     assert out == (["None"] if server else ["None", "torn down"])
+
+
+COLLECTOR = ("import gc, json, ropekit.batch.warm; "
+             "print(json.dumps([gc.isenabled(), gc.get_freeze_count(), len(gc.get_objects())]))")
+
+
+def test_the_fork_server_collects_again_after_loading_and_freezes_what_it_loaded():
+    """warm.py turns the collector off while it imports and warms up (it would scan the loaded
+    objects about 300 times); the server, and every worker forked from it, must have it back on
+    (a worker's cyclic garbage would pile up otherwise), with the loaded objects frozen out of
+    its scans."""
+    enabled, frozen, young = json.loads(_python(COLLECTOR, **SINGLE_THREAD))
+    assert enabled is True
+    assert frozen > 50_000  # numpy, scipy.sparse, numba and ropekit
+    assert young < frozen / 10
