@@ -17,6 +17,12 @@ rounds (the 1-worker pool's fastest wall over the 2-worker pool's), which a dist
 machine inflates least. Every run's result.npz files are compared byte for byte with the
 1-worker pool's.
 
+The command runs with `--json`, and its job lines, timed as they arrive, split each wall in two:
+the start (until the first job starts: Python, the imports and the fork server's warm-up, which
+both pools pay alike) and the jobs' phase (from there to the last job's end). The summary gives
+the jobs' phase's own speed-up, and what the goal's figure would be with the same start and
+exactly twice as fast a jobs' phase.
+
     python scripts/bench/batch.py [--jobs 32] [--duration 1.0] [--rounds 3]
 """
 
@@ -95,6 +101,8 @@ def main() -> None:
     # PYTHONDONTWRITEBYTECODE set, every process would compile ropekit again, 0.2 s each)
     compileall.compile_dir(Path(ropekit.__file__).parent, quiet=1)
     walls: dict[str, list[float]] = {}
+    firsts: dict[str, list[float]] = {}  # [s] from the command's start to its first job's
+    phases: dict[str, list[float]] = {}  # [s] from the first job's start to the last job's end
     rows, outputs = {}, {}
     with tempfile.TemporaryDirectory(prefix="ropekit-bench-batch-") as tmp:
         path = batch_file(Path(tmp), args.jobs, args.duration)
@@ -103,20 +111,30 @@ def main() -> None:
             out = Path(tmp) / name
             shutil.rmtree(out, ignore_errors=True)
             start = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-m", "ropekit", "batch", str(path), "-o", str(out), "-q", *options],
-                                  capture_output=True, text=True)
-            wall = time.perf_counter() - start
-            if proc.returncode != 0:
-                raise SystemExit(f"{name}: ropekit batch failed: {proc.stderr.strip()}")
+            with tempfile.TemporaryFile("w+") as errors:
+                proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", str(path), "-o", str(out),
+                                         "--json", *options], stdout=subprocess.PIPE, stderr=errors, text=True)
+                # (when a job ended: its line's arrival; its own wall time before that: when it started)
+                ends = [(time.perf_counter() - start, event["wall_seconds"])
+                        for event in map(json.loads, proc.stdout) if event["event"] == "job"]
+                failed = proc.wait() != 0
+                wall = time.perf_counter() - start
+                if failed:
+                    errors.seek(0)
+                    raise SystemExit(f"{name}: ropekit batch failed: {errors.read().strip()}")
             index = json.loads((out / INDEX_JSON).read_text())
             outputs[name] = results(out)
             walls.setdefault(name, []).append(round(wall, 3))
+            firsts.setdefault(name, []).append(round(min(end - job for end, job in ends), 3))
+            phases.setdefault(name, []).append(round(max(end for end, _ in ends) - firsts[name][-1], 3))
             median = statistics.median(walls[name])
             rows[name] = {
                 "executor": name, "options": " ".join(options), "jobs": index["jobs"],
                 "wall_seconds": median, "wall_seconds_each_round": walls[name],
                 "jobs_per_second": round(index["jobs"] / median, 3),
                 "job_seconds_sum": round(sum(r["wall_seconds"] for r in index["rows"]), 3),
+                "first_job_start_seconds": statistics.median(firsts[name]),
+                "jobs_phase_seconds": statistics.median(phases[name]),
             }
 
         for _ in range(args.rounds):
@@ -130,7 +148,8 @@ def main() -> None:
     for row in rows.values():
         row["speedup_vs_pool_1"] = round(rows["pool_1"]["wall_seconds"] / row["wall_seconds"], 3)
         print(json.dumps(row), flush=True)
-    speedup = rows["pool_2"]["speedup_vs_pool_1"]
+    one, two = rows["pool_1"], rows["pool_2"]
+    speedup = two["speedup_vs_pool_1"]
     overhead = rows["dask_2"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     running = rows["dask_running_again"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     print(json.dumps({
@@ -140,6 +159,14 @@ def main() -> None:
         "speedup_pool_2_each_round": [round(a / b, 3) for a, b in zip(walls["pool_1"], walls["pool_2"])],
         # the fastest round of each: what a disturbance of this machine slows least (not the goal's figure)
         "speedup_pool_2_best_rounds": round(min(walls["pool_1"]) / min(walls["pool_2"]), 3),
+        # the command's wall split in two: the start that both pools pay (Python, imports, the fork
+        # server's warm-up) and the jobs from the first one's start to the last one's end
+        "first_job_start_seconds": {name: row["first_job_start_seconds"] for name, row in (("pool_1", one),
+                                                                                         ("pool_2", two))},
+        "jobs_phase_speedup_pool_2": round(one["jobs_phase_seconds"] / two["jobs_phase_seconds"], 3),
+        # the goal's figure if two workers ran the jobs exactly twice as fast, after the same start
+        "speedup_pool_2_with_perfect_jobs_phase": round(
+            one["wall_seconds"] / (one["wall_seconds"] - one["jobs_phase_seconds"] / 2), 3),
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
         "dask_overhead_each_round": [round(a - b, 3) for a, b in zip(walls["dask_2"], walls["pool_2"])],
