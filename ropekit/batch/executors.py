@@ -2,7 +2,7 @@
 
 Both run the same function, ropekit.batch.job.run_job, and yield (job id, Outcome) as jobs
 finish, in whatever order they finish. A job whose worker dies (killed, out of memory) yields a
-failed Outcome; it never stops the others. Each job runs on one thread: the local pool's workers
+failed Outcome; it never stops the others. A local worker whose command dies ends too. Each job runs on one thread: the local pool's workers
 start with numba, BLAS and OpenMP limited to one thread, and run_job caps numba's threads itself
 on a cluster's workers, which were started by someone else; so N single-threaded workers use N
 cores.
@@ -19,16 +19,18 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import multiprocessing.connection
 import multiprocessing.forkserver
 import os
 import sys
+import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Iterator, Sequence
 
 from ..errors import DependencyError, RopekitError
-from .job import FAILED, Outcome, run_job
+from .job import FAILED, Outcome, remove_folders, run_job
 
 Call = tuple[str, dict, str]
 """The arguments of one run_job call: job id, scene document, source (for error messages)."""
@@ -86,6 +88,25 @@ def _fork_server(preload: Sequence[str]) -> bool:
     return True
 
 
+def _end_with_parent() -> None:
+    """Started in each worker of the local pool: when the process that owns the pool dies (killed,
+    out of memory), remove the worker's job folders and end the worker.
+
+    Left alone, the workers would outlive it for good: each holds both ends of the pool's queues,
+    so one blocks for ever writing a result that nobody reads, the others wait for its lock, and
+    the fork server stays up as long as any of them does."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])  # readable once the parent is gone
+        remove_folders(os.getpid())
+        os._exit(1)
+
+    threading.Thread(target=watch, name="ropekit-parent-watch", daemon=True).start()
+
+
 class LocalPool:
     """`workers` processes on this machine (default: all cores), forked from a fork server that
     has loaded ropekit (see the module's docstring)."""
@@ -108,7 +129,7 @@ class LocalPool:
         if not calls:
             return
         context = multiprocessing.get_context("forkserver" if self.start() else "spawn")
-        pool = ProcessPoolExecutor(min(self.workers, len(calls)), mp_context=context)
+        pool = ProcessPoolExecutor(min(self.workers, len(calls)), mp_context=context, initializer=_end_with_parent)
         try:
             with _environment(SINGLE_THREAD):  # spawned workers start as jobs are submitted
                 futures = {pool.submit(run_job, *call): call[0] for call in calls}

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -19,6 +20,8 @@ from pathlib import Path
 from ..errors import RopekitError
 
 COMPLETED, FAILED, PENDING = "completed", "failed", "pending"
+FOLDER_PREFIX = "ropekit-job-"
+"""A job's private temporary folder: FOLDER_PREFIX, the worker's process id, a dash, a random tail."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +54,7 @@ def run_job(job_id: str, document: dict, source: str, threads: int | None = 1) -
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    with tempfile.TemporaryDirectory(prefix="ropekit-job-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{FOLDER_PREFIX}{os.getpid()}-") as tmp:
         status, message = COMPLETED, ""
         try:
             scene = scene_from_dict(document, source=source)
@@ -63,6 +66,13 @@ def run_job(job_id: str, document: dict, source: str, threads: int | None = 1) -
         files = _read_tree(Path(tmp))
     summary = json.loads(files[SUMMARY_FILE]) if SUMMARY_FILE in files else None
     return Outcome(job_id, status, message, time.perf_counter() - start, summary, files)
+
+
+def remove_folders(pid: int) -> None:
+    """Remove the temporary folders of the jobs that process `pid` is running (or was, when it was
+    killed)."""
+    for path in Path(tempfile.gettempdir()).glob(f"{FOLDER_PREFIX}{pid}-*"):
+        shutil.rmtree(path, ignore_errors=True)
 
 
 def _read_tree(folder: Path) -> dict[str, bytes]:

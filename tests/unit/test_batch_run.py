@@ -181,6 +181,48 @@ def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
     assert rows_without_times(tmp_path / "cut") == rows_without_times(tmp_path / "whole")
 
 
+def _session(sid: int) -> list[int]:
+    """The live processes (zombies left out) of session `sid`, from /proc."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue  # ended while listed
+        if fields[0] != "Z" and int(fields[3]) == sid:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
+def test_a_command_killed_alone_leaves_no_process_or_job_folder_behind(tmp_path):
+    """Killed on its own (kill -9, a timeout that kills only the command, the out-of-memory killer),
+    the command's workers notice, remove their jobs' temporary folders and end, and with them the
+    fork server. Before, they waited for ever on the pool's queues."""
+    from ropekit.batch.job import FOLDER_PREFIX
+
+    (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
+    (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n[grid]\n'
+                                     '"rods.rope.section.diameter" = [0.006, 0.008, 0.01, 0.012, 0.014, 0.016]\n')
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
+    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "2", "-q"],
+                            cwd=tmp_path, env=env, start_new_session=True, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "cut" / JOBS_DIR / "job_0001" / JOB_FILE).exists():
+        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be killed"
+        time.sleep(0.02)
+    assert len(_session(proc.pid)) >= 4  # the command, the fork server and two workers (and perhaps more)
+    os.kill(proc.pid, signal.SIGKILL)  # the command only
+    proc.wait()
+    deadline = time.monotonic() + 30
+    while _session(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _session(proc.pid) == []
+    assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
+
+
 @pytest.mark.parametrize("args, fragment", [
     (("--workers", "0"), "--workers must be at least 1"),
     (("--dask-local", "2", "--workers", "2"), "--workers is for the local pool"),
