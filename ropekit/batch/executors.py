@@ -2,10 +2,10 @@
 
 Both run the same function, ropekit.batch.job.run_job, and yield (job id, Outcome) as jobs
 finish, in whatever order they finish. A job whose worker dies (killed, out of memory) yields a
-failed Outcome; it never stops the others. A local worker whose command dies ends too. Each job runs on one thread: the local pool's workers
-start with numba, BLAS and OpenMP limited to one thread, and run_job caps numba's threads itself
-on a cluster's workers, which were started by someone else; so N single-threaded workers use N
-cores.
+failed Outcome; it never stops the others. A local worker whose command dies ends too. Each job
+runs on one thread: the local pool's workers start with numba, BLAS and OpenMP limited to one
+thread, and run_job caps numba's threads itself on a cluster's workers, which were started by
+someone else; so N single-threaded workers use N cores.
 
 The local pool's workers, and those of a Dask LocalCluster, are forked from a fork server that
 has imported ropekit and loaded the compiled kernels once (ropekit.batch.warm), so a worker

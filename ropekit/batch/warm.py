@@ -18,9 +18,10 @@ from __future__ import annotations
 import gc
 
 _COLLECTING = gc.isenabled()
-# The imports below and the scene create about 180,000 objects that live as long as
-# the server. The collector, on, scans them again and again as they come (about 300 passes):
-# the server was ready 0.15 s later, one sixth of its start, which every batch waits for.
+# The imports below and the scene create about 180,000 objects that live as long as the server.
+# The collector, on, scans them again and again as they come (about 300 passes): the first job of
+# a batch started 0.26 s later (medians of ten batches, 1.24 s against 0.98 s), and every batch
+# waits for the server.
 gc.disable()
 
 import atexit  # noqa: E402
