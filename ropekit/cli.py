@@ -4,7 +4,9 @@
 
 Exit status: 0 on success, 2 for bad input (a scene or model that cannot be built, or a usage
 error), 1 when the solver fails (after writing the converged steps) or the outputs cannot be
-written. Errors are one line on stderr, "ropekit: error: ...".
+written, 130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM, which stops a command as
+Ctrl-C does: temporary files removed, a batch's index written). Errors are one line on stderr,
+"ropekit: error: ...".
 """
 
 from __future__ import annotations
@@ -13,16 +15,44 @@ import argparse
 import atexit
 import dataclasses
 import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import NoReturn
+from typing import Iterator, NoReturn
 
 from . import __version__
 from .bake.choices import CURVE_KINDS, JOINT_PLACEMENTS, STAGE_FORMATS, UP_AXES
 from .errors import BakeError, ConvergenceError, ModelError, RopekitError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143  # 128 + SIGINT, 128 + SIGTERM, as shells report them
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the command is, so that it stops the way Ctrl-C stops it."""
+
+
+def _terminate(signum: int, frame) -> NoReturn:
+    raise Terminated
+
+
+@contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises Terminated while the command runs; by default it ends the process at once,
+    leaving temporary files and an out-of-date batch index. Only in the main thread (where Python
+    runs signal handlers), and not where SIGTERM is ignored."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -427,7 +457,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     args.command_line = ["ropekit", *(sys.argv[1:] if argv is None else argv)]  # for the run log
     try:
-        return args.handler(args)
+        with _terminate_as_interrupt():
+            return args.handler(args)
     except ModelError as exc:  # SceneError included
         _error(exc)
         return EXIT_BAD_INPUT
@@ -440,9 +471,12 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         _error(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}")
         return EXIT_FAILED
+    except Terminated:
+        _error("terminated")
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         _error("interrupted")
-        return 130
+        return EXIT_INTERRUPTED
     except Exception as exc:  # a bug: one line unless asked for the traceback
         if args.traceback:
             raise

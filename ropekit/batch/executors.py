@@ -107,6 +107,17 @@ def _end_with_parent() -> None:
     threading.Thread(target=watch, name="ropekit-parent-watch", daemon=True).start()
 
 
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End the pool's workers now, where shutting the pool down would wait for their running jobs,
+    and remove those jobs' folders."""
+    processes = list((pool._processes or {}).values())  # no public way before Python 3.14's terminate_workers
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join()
+        remove_folders(process.pid)
+
+
 class LocalPool:
     """`workers` processes on this machine (default: all cores), forked from a fork server that
     has loaded ropekit (see the module's docstring)."""
@@ -142,6 +153,9 @@ class LocalPool:
                     except BrokenProcessPool as exc:
                         # the pool cannot tell which job killed its worker: every unfinished job fails
                         yield futures[future], _died(futures[future], str(exc) or "the process pool broke")
+        except BaseException:  # an interrupt, or the caller stopped reading: nobody wants the running jobs
+            _stop_workers(pool)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
 

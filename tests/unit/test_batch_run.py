@@ -223,6 +223,43 @@ def test_a_command_killed_alone_leaves_no_process_or_job_folder_behind(tmp_path)
     assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
+def test_a_terminated_command_stops_at_once_and_keeps_an_index_of_what_finished(tmp_path):
+    """SIGTERM (`kill PID`, a timeout, a script's terminate()) stops a batch as Ctrl-C does, without
+    waiting for the running jobs: exit status 143 with one line, the final index listing the jobs
+    that finished, no worker and no job folder left. Two short jobs finish first; the two long ones
+    would run for many seconds."""
+    from ropekit.batch.job import FOLDER_PREFIX
+
+    (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.1, fps=10))
+    (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n'
+                                     '[grid]\n"analysis.duration" = [0.1, 0.1, 600, 600]\n')
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
+    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "2", "-q"],
+                            cwd=tmp_path, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    jobs = tmp_path / "cut" / JOBS_DIR
+    deadline = time.monotonic() + 120
+    while not all((jobs / name / JOB_FILE).exists() for name in ("job_0000", "job_0001")):
+        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be stopped"
+        time.sleep(0.02)
+    time.sleep(0.3)  # the long jobs are running
+    os.kill(proc.pid, signal.SIGTERM)
+    stopped = time.monotonic()
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - stopped < 10  # a long job alone needs minutes
+    assert proc.returncode == 143 and err.splitlines() == ["ropekit: error: terminated"]
+    index = json.loads((tmp_path / "cut" / INDEX_JSON).read_text())
+    assert [row["status"] for row in index["rows"]] == ["completed", "completed", "pending", "pending"]
+    assert sorted(p.name for p in jobs.iterdir()) == ["job_0000", "job_0001"]
+    deadline = time.monotonic() + 30
+    while _session(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _session(proc.pid) == []
+    assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
+
+
 @pytest.mark.parametrize("args, fragment", [
     (("--workers", "0"), "--workers must be at least 1"),
     (("--dask-local", "2", "--workers", "2"), "--workers is for the local pool"),
