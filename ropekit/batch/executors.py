@@ -94,7 +94,8 @@ def _end_with_parent() -> None:
 
     Left alone, the workers would outlive it for good: each holds both ends of the pool's queues,
     so one blocks for ever writing a result that nobody reads, the others wait for its lock, and
-    the fork server stays up as long as any of them does."""
+    the fork server stays up as long as any of them does. (A Dask LocalCluster's workers end by
+    themselves, at once, before a watcher like this one could remove their jobs' folders.)"""
     parent = multiprocessing.parent_process()
     if parent is None:
         return

@@ -195,10 +195,13 @@ def _session(sid: int) -> list[int]:
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
-def test_a_command_killed_alone_leaves_no_process_or_job_folder_behind(tmp_path):
-    """Killed on its own (kill -9, a timeout that kills only the command, the out-of-memory killer),
-    the command's workers notice, remove their jobs' temporary folders and end, and with them the
-    fork server. Before, they waited for ever on the pool's queues."""
+@pytest.mark.parametrize("executor, removes_folders", [(["-j", "2"], True), (["--dask-local", "2"], False)],
+                         ids=["local pool", "Dask LocalCluster"])
+def test_a_command_killed_outright_leaves_no_process_or_job_folder_behind(tmp_path, executor, removes_folders):
+    """Killed outright (kill -9, the out-of-memory killer), the command's workers notice and end,
+    and with them the fork server; the local pool's workers remove their jobs' temporary folders
+    first. Before, the local pool's workers waited for ever on its queues. (A LocalCluster's
+    workers end by themselves, at once, and leave their running jobs' folders.)"""
     from ropekit.batch.job import FOLDER_PREFIX
 
     (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
@@ -207,7 +210,7 @@ def test_a_command_killed_alone_leaves_no_process_or_job_folder_behind(tmp_path)
     temp = tmp_path / "tmp"
     temp.mkdir()
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
-    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "2", "-q"],
+    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", *executor, "-q"],
                             cwd=tmp_path, env=env, start_new_session=True, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while not (tmp_path / "cut" / JOBS_DIR / "job_0001" / JOB_FILE).exists():
@@ -220,7 +223,8 @@ def test_a_command_killed_alone_leaves_no_process_or_job_folder_behind(tmp_path)
     while _session(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert _session(proc.pid) == []
-    assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
+    if removes_folders:
+        assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
