@@ -160,7 +160,8 @@ def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
     whole = ropekit("batch", "b.toml", "-o", "whole", "-j", "1", "-q", cwd=tmp_path, timeout=300)
     assert whole.returncode == 0, whole.stderr
 
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    (tmp_path / "tmp").mkdir()  # where the killed worker's job folder stays (nothing is left to remove it)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp_path / "tmp")}
     proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "1", "-q"],
                             cwd=tmp_path, env=env, start_new_session=True)
     jobs = tmp_path / "cut" / JOBS_DIR
