@@ -133,9 +133,10 @@ def write_stage(path: str | os.PathLike, rods: list[BakedRod], timing: Timing, o
 
 def _replace_folder(src: str, dst: str) -> None:
     """Move the folder src to dst, replacing an earlier bake's folder there."""
-    os.chmod(src, 0o777 & ~_umask())
+    mask = _umask()
+    os.chmod(src, 0o777 & ~mask)
     for name in os.listdir(src):
-        os.chmod(os.path.join(src, name), 0o666 & ~_umask())
+        os.chmod(os.path.join(src, name), 0o666 & ~mask)
     if os.path.isdir(dst):
         shutil.rmtree(dst)
     os.replace(src, dst)

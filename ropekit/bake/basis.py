@@ -59,9 +59,7 @@ def catmull_rom_points(r: np.ndarray, start: np.ndarray, end: np.ndarray, closed
     and `end` (..., 3) at the curve's ends."""
     if closed:
         return np.roll(r, 1, axis=-2)
-    before = r[..., 1, :] - 2.0 * start
-    after = r[..., -2, :] + 2.0 * end
-    return np.concatenate([before[..., None, :], r, after[..., None, :]], axis=-2)
+    return _with_phantoms(r, start, end)
 
 
 def bspline_points(r: np.ndarray, start: np.ndarray, end: np.ndarray, closed: bool) -> np.ndarray:
@@ -88,7 +86,14 @@ def bspline_points(r: np.ndarray, start: np.ndarray, end: np.ndarray, closed: bo
         bands[0, 1] = bands[2, -2] = 2.0
     columns = np.moveaxis(rhs, -2, 0)
     c = np.moveaxis(solve_banded((1, 1), bands, columns.reshape(n, -1)).reshape(columns.shape), 0, -2)
-    before = c[..., 1, :] - 2.0 * start
-    after = c[..., -2, :] + 2.0 * end
-    return np.concatenate([before[..., None, :], c, after[..., None, :]], axis=-2)
+    return _with_phantoms(c, start, end)
+
+
+def _with_phantoms(points: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """points (..., n, 3) with a phantom before and after them, c_-1 = c_1 - 2 start and
+    c_n = c_(n-2) + 2 end: both bases' curves then leave their end points with the derivatives
+    `start` and `end` (..., 3), (c_1 - c_-1) / 2 and (c_n - c_(n-2)) / 2."""
+    before = points[..., 1, :] - 2.0 * start
+    after = points[..., -2, :] + 2.0 * end
+    return np.concatenate([before[..., None, :], points, after[..., None, :]], axis=-2)
 
