@@ -153,33 +153,27 @@ def test_where_workers_are_spawned_they_give_the_same_results(tmp_path, monkeypa
     np.testing.assert_array_equal(forked[0].trajectory.q, spawned[0].trajectory.q)
 
 
-def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
-    (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
-    (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n[grid]\n'
-                                     '"rods.rope.section.diameter" = [0.006, 0.008, 0.01, 0.012, 0.014, 0.016]\n')
-    whole = ropekit("batch", "b.toml", "-o", "whole", "-j", "1", "-q", cwd=tmp_path, timeout=300)
-    assert whole.returncode == 0, whole.stderr
+SIX_DIAMETERS = ('[batch]\nscene = "swing.toml"\n[grid]\n'
+                 '"rods.rope.section.diameter" = [0.006, 0.008, 0.01, 0.012, 0.014, 0.016]\n')
+"""A batch of six swinging ropes of swing.toml."""
 
-    (tmp_path / "tmp").mkdir()  # where the killed worker's job folder stays (nothing is left to remove it)
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp_path / "tmp")}
-    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "1", "-q"],
-                            cwd=tmp_path, env=env, start_new_session=True)
-    jobs = tmp_path / "cut" / JOBS_DIR
+
+def _in_background(folder: Path, *options: str, **popen) -> subprocess.Popen:
+    """`ropekit batch b.toml -o cut OPTIONS -q` in `folder`, started and left running in a session
+    of its own, its temporary files in folder/tmp (where a killed worker's job folder stays)."""
+    (folder / "tmp").mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(folder / "tmp")}
+    return subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", *options, "-q"],
+                            cwd=folder, env=env, start_new_session=True, **popen)
+
+
+def _wait_for_jobs(proc: subprocess.Popen, folder: Path, *ids: str) -> None:
+    """Until the jobs `ids` of the batch in folder/cut have finished (the batch still running)."""
+    jobs = folder / "cut" / JOBS_DIR
     deadline = time.monotonic() + 120
-    while not (jobs / "job_0001" / JOB_FILE).exists():
-        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be killed"
+    while not all((jobs / job / JOB_FILE).exists() for job in ids):
+        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be stopped"
         time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)  # the batch and its worker, mid-run
-    proc.wait()
-    finished = [p for p in jobs.iterdir() if not p.name.startswith(".tmp-")]
-    assert 2 <= len(finished) < 6
-    assert all((p / JOB_FILE).is_file() and (p / "result.npz").is_file() for p in finished)  # whole or absent
-
-    resumed = ropekit("batch", "b.toml", "-o", "cut", "--resume", "-q", cwd=tmp_path, timeout=300)
-    assert resumed.returncode == 0, resumed.stderr
-    assert not list(jobs.glob(".tmp-*"))
-    assert job_files(tmp_path / "cut") == job_files(tmp_path / "whole")
-    assert rows_without_times(tmp_path / "cut") == rows_without_times(tmp_path / "whole")
 
 
 def _session(sid: int) -> list[int]:
@@ -195,6 +189,36 @@ def _session(sid: int) -> list[int]:
     return pids
 
 
+def _session_left(sid: int) -> list[int]:
+    """The processes of session `sid` still alive after waiting up to 30 s for them to end."""
+    deadline = time.monotonic() + 30
+    while _session(sid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return _session(sid)
+
+
+def test_kill_and_resume_gives_the_uninterrupted_outputs(tmp_path):
+    (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
+    (tmp_path / "b.toml").write_text(SIX_DIAMETERS)
+    whole = ropekit("batch", "b.toml", "-o", "whole", "-j", "1", "-q", cwd=tmp_path, timeout=300)
+    assert whole.returncode == 0, whole.stderr
+
+    proc = _in_background(tmp_path, "-j", "1")
+    _wait_for_jobs(proc, tmp_path, "job_0001")
+    jobs = tmp_path / "cut" / JOBS_DIR
+    os.killpg(proc.pid, signal.SIGKILL)  # the batch and its worker, mid-run
+    proc.wait()
+    finished = [p for p in jobs.iterdir() if not p.name.startswith(".tmp-")]
+    assert 2 <= len(finished) < 6
+    assert all((p / JOB_FILE).is_file() and (p / "result.npz").is_file() for p in finished)  # whole or absent
+
+    resumed = ropekit("batch", "b.toml", "-o", "cut", "--resume", "-q", cwd=tmp_path, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not list(jobs.glob(".tmp-*"))
+    assert job_files(tmp_path / "cut") == job_files(tmp_path / "whole")
+    assert rows_without_times(tmp_path / "cut") == rows_without_times(tmp_path / "whole")
+
+
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
 @pytest.mark.parametrize("executor, removes_folders", [(["-j", "2"], True), (["--dask-local", "2"], False)],
                          ids=["local pool", "Dask LocalCluster"])
@@ -206,26 +230,15 @@ def test_a_command_killed_outright_leaves_no_process_or_job_folder_behind(tmp_pa
     from ropekit.batch.job import FOLDER_PREFIX
 
     (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.6, fps=20))
-    (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n[grid]\n'
-                                     '"rods.rope.section.diameter" = [0.006, 0.008, 0.01, 0.012, 0.014, 0.016]\n')
-    temp = tmp_path / "tmp"
-    temp.mkdir()
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
-    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", *executor, "-q"],
-                            cwd=tmp_path, env=env, start_new_session=True, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    while not (tmp_path / "cut" / JOBS_DIR / "job_0001" / JOB_FILE).exists():
-        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be killed"
-        time.sleep(0.02)
+    (tmp_path / "b.toml").write_text(SIX_DIAMETERS)
+    proc = _in_background(tmp_path, *executor, stderr=subprocess.DEVNULL)
+    _wait_for_jobs(proc, tmp_path, "job_0001")
     assert len(_session(proc.pid)) >= 4  # the command, the fork server and two workers (and perhaps more)
     os.kill(proc.pid, signal.SIGKILL)  # the command only
     proc.wait()
-    deadline = time.monotonic() + 30
-    while _session(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert _session(proc.pid) == []
+    assert _session_left(proc.pid) == []
     if removes_folders:
-        assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
+        assert not list((tmp_path / "tmp").glob(f"{FOLDER_PREFIX}*"))
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="lists processes through /proc")
@@ -239,16 +252,8 @@ def test_a_terminated_command_stops_at_once_and_keeps_an_index_of_what_finished(
     (tmp_path / "swing.toml").write_text(swing_toml("", duration=0.1, fps=10))
     (tmp_path / "b.toml").write_text('[batch]\nscene = "swing.toml"\n'
                                      '[grid]\n"analysis.duration" = [0.1, 0.1, 600, 600]\n')
-    temp = tmp_path / "tmp"
-    temp.mkdir()
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
-    proc = subprocess.Popen([sys.executable, "-m", "ropekit", "batch", "b.toml", "-o", "cut", "-j", "2", "-q"],
-                            cwd=tmp_path, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True)
-    jobs = tmp_path / "cut" / JOBS_DIR
-    deadline = time.monotonic() + 120
-    while not all((jobs / name / JOB_FILE).exists() for name in ("job_0000", "job_0001")):
-        assert time.monotonic() < deadline and proc.poll() is None, "the batch ended before it could be stopped"
-        time.sleep(0.02)
+    proc = _in_background(tmp_path, "-j", "2", stderr=subprocess.PIPE, text=True)
+    _wait_for_jobs(proc, tmp_path, "job_0000", "job_0001")
     time.sleep(0.3)  # the long jobs are running
     os.kill(proc.pid, signal.SIGTERM)
     stopped = time.monotonic()
@@ -257,12 +262,9 @@ def test_a_terminated_command_stops_at_once_and_keeps_an_index_of_what_finished(
     assert proc.returncode == 143 and err.splitlines() == ["ropekit: error: terminated"]
     index = json.loads((tmp_path / "cut" / INDEX_JSON).read_text())
     assert [row["status"] for row in index["rows"]] == ["completed", "completed", "pending", "pending"]
-    assert sorted(p.name for p in jobs.iterdir()) == ["job_0000", "job_0001"]
-    deadline = time.monotonic() + 30
-    while _session(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert _session(proc.pid) == []
-    assert not list(temp.glob(f"{FOLDER_PREFIX}*"))
+    assert sorted(p.name for p in (tmp_path / "cut" / JOBS_DIR).iterdir()) == ["job_0000", "job_0001"]
+    assert _session_left(proc.pid) == []
+    assert not list((tmp_path / "tmp").glob(f"{FOLDER_PREFIX}*"))
 
 
 @pytest.mark.parametrize("args, fragment", [
