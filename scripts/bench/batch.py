@@ -23,6 +23,12 @@ both pools pay alike) and the jobs' phase (from there to the last job's end). Th
 the jobs' phase's own speed-up, and what the goal's figure would be with the same start and
 exactly twice as fast a jobs' phase.
 
+Each round also measures this machine's own speed-up on two processes, as a baseline for the
+goal's figure: about a second of pure-Python arithmetic in one process, against the same work
+split in half over two processes at once (2.0 on two independent idle cores; virtual cores that
+share a physical one, or a busy host, give less). The summary gives its median, and the goal's
+figure that the batch would reach after the same start if its jobs scaled as that arithmetic does.
+
     python scripts/bench/batch.py [--jobs 32] [--duration 1.0] [--rounds 3]
 """
 
@@ -49,6 +55,9 @@ from ropekit.batch.index import INDEX_JSON, JOBS_DIR
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "pendulum_rope.toml"
 GOAL_SPEEDUP = 1.8
 GOAL_DASK_OVERHEAD = 1.0
+SPIN_ITERATIONS = 12_000_000
+"""About a second of pure-Python arithmetic on one core: no imports, no files, nothing that two
+processes share."""
 
 
 def batch_file(folder: Path, jobs: int, duration: float) -> Path:
@@ -86,6 +95,24 @@ def running_cluster():
         yield cluster.scheduler_address
 
 
+def spin_speedup() -> float:
+    """This machine's own speed-up on 2 processes for perfectly parallel work: the wall of one
+    process doing all SPIN_ITERATIONS over the wall of two processes doing half each at once
+    (2.0 on two independent idle cores)."""
+
+    def spin(iterations: int) -> list[str]:
+        return [sys.executable, "-S", "-c", f"s = 0\nfor i in range({iterations}):\n    s += i * i"]
+
+    start = time.perf_counter()
+    subprocess.run(spin(SPIN_ITERATIONS), check=True)
+    alone = time.perf_counter() - start
+    start = time.perf_counter()
+    pair = [subprocess.Popen(spin(SPIN_ITERATIONS // 2)) for _ in range(2)]
+    if any(proc.wait() != 0 for proc in pair):
+        raise SystemExit("the arithmetic baseline failed")
+    return alone / (time.perf_counter() - start)
+
+
 def results(folder: Path) -> dict[str, bytes]:
     return {p.parent.name: p.read_bytes() for p in sorted((folder / JOBS_DIR).glob("*/result.npz"))}
 
@@ -104,6 +131,7 @@ def main() -> None:
     firsts: dict[str, list[float]] = {}  # [s] from the command's start to its first job's
     phases: dict[str, list[float]] = {}  # [s] from the first job's start to the last job's end
     rows, outputs = {}, {}
+    spins: list[float] = []  # the machine's own 2-process speed-up, once a round
     with tempfile.TemporaryDirectory(prefix="ropekit-bench-batch-") as tmp:
         path = batch_file(Path(tmp), args.jobs, args.duration)
 
@@ -138,6 +166,7 @@ def main() -> None:
             }
 
         for _ in range(args.rounds):
+            spins.append(round(spin_speedup(), 3))
             for name, options in (("pool_1", ["-j", "1"]), ("pool_2", ["-j", "2"]), ("dask_2", ["--dask-local", "2"])):
                 run(name, options)
             # a running cluster, as a user's would be (started after the others, so that its idle
@@ -167,6 +196,10 @@ def main() -> None:
         # the goal's figure if two workers ran the jobs exactly twice as fast, after the same start
         "speedup_pool_2_with_perfect_jobs_phase": round(
             one["wall_seconds"] / (one["wall_seconds"] - one["jobs_phase_seconds"] / 2), 3),
+        # the same, if the jobs' phase scaled as plain arithmetic does on this machine's two cores
+        "machine_speedup_2_processes": statistics.median(spins), "machine_speedup_each_round": spins,
+        "speedup_pool_2_with_machine_scaling": round(one["wall_seconds"] / (
+            one["wall_seconds"] - one["jobs_phase_seconds"] + one["jobs_phase_seconds"] / statistics.median(spins)), 3),
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
         "dask_overhead_each_round": [round(a - b, 3) for a, b in zip(walls["dask_2"], walls["pool_2"])],
