@@ -87,11 +87,35 @@ def run_scene(scene: Scene, out_dir: str | os.PathLike | None = None,
 
     On ConvergenceError the converged steps are written with status "failed" and the error is
     re-raised; any other failure of the solver writes a "failed" summary and is re-raised too.
-    `command`: the command line recorded in the run log (default: sys.argv).
+    `command`: the command line recorded in the run log (default: sys.argv). An interrupted run
+    (Ctrl-C, SIGTERM in the command) removes the folders it made if nothing was written in them.
     """
     folder = Path(out_dir if out_dir is not None else scene.output.dir)
-    solve = _SOLVERS[scene.analysis.kind]
+    made = _make_folders(folder)  # before the solve: a long run should not end in a folder it cannot make
+    try:
+        return _run(scene, folder, progress, command)
+    except KeyboardInterrupt:
+        for path in made:
+            try:
+                path.rmdir()
+            except OSError:  # something was written there: what was written stays
+                break
+        raise
+
+
+def _make_folders(folder: Path) -> list[Path]:
+    """Make `folder` and its missing parents; those that were missing, deepest first."""
+    missing = []
+    path = folder.absolute()
+    while not path.exists():
+        missing.append(path)
+        path = path.parent
     folder.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _run(scene: Scene, folder: Path, progress: Progress | None, command: Sequence[str] | None) -> Trajectory:
+    solve = _SOLVERS[scene.analysis.kind]
     if scene.output.preview:
         from .preview.gl import require_gl
 

@@ -196,3 +196,18 @@ def test_run_scene_failure_replaces_a_stale_summary(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["message"] == str(info.value)
     assert summary["probes"][0]["position"] == pytest.approx([1.0, 0.0, 0.0])  # the reference state
+
+
+def test_an_interrupted_run_removes_only_the_empty_folders_it_made(tmp_path):
+    """Ctrl-C (or SIGTERM in the command) during the solve: the output folder and the parents that
+    the run made go, being empty; a folder that was there before stays."""
+    scene = scene_from_dict(tomllib.loads(DYNAMIC), source="swing.toml")
+
+    def interrupt(t, info):
+        raise KeyboardInterrupt
+
+    (tmp_path / "kept").mkdir()
+    for out in (tmp_path / "new" / "deeper" / "run", tmp_path / "kept" / "run"):
+        with pytest.raises(KeyboardInterrupt):
+            run_scene(scene, out, progress=interrupt)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept"] and not any((tmp_path / "kept").iterdir())
