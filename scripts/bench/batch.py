@@ -3,9 +3,9 @@ assets/scenes/pendulum_rope.toml with seeded random thickness, stiffness and den
 user runs them, `ropekit batch BATCH.toml` in a fresh process each time: through the local process
 pool with 1 and with 2 workers, through a Dask LocalCluster of 2 workers that the command starts
 (`--dask-local 2`), and twice through a running LocalCluster of 2 workers that the benchmark
-starts beforehand (`--scheduler ADDRESS`: the first batch pays its workers' imports, the second
-is a batch on a warm cluster). Each of the five runs is repeated over `--rounds` rounds (this
-machine's speed drifts by a fifth between runs) and reported by its median.
+starts beforehand (`--scheduler ADDRESS`: the first batch pays its workers' imports, the second is
+a batch on a warm cluster). Each run is repeated over `--rounds` rounds (this machine's speed
+drifts by a fifth between runs) and reported by its median.
 
 Prints one JSON object per executor (wall time of the whole command, including starting Python,
 the workers and the cluster; jobs per second; speed-up over the 1-worker pool of the same rounds;
@@ -22,6 +22,12 @@ the start (until the first job starts: Python, the imports and the fork server's
 both pools pay alike) and the jobs' phase (from there to the last job's end). The summary gives
 the jobs' phase's own speed-up, and what the goal's figure would be with the same start and
 exactly twice as fast a jobs' phase.
+
+Each round also runs the batch from a batch script's point of view: through the Python API
+(`run_batch`) in the benchmark's own process, with 1 and with 2 workers, after a first batch that
+started the workers' fork server (untimed: it pays the start once, as a script's first batch
+does). Its figures are the local pool's own scaling, with no process start in them (its rows'
+speed-up is over its own 1-worker run); the summary gives its speed-up and its first job's start.
 
 Each round also measures this machine's own speed-up on two processes, as a baseline for the
 goal's figure: about a second of pure-Python arithmetic in one process, against the same work
@@ -50,6 +56,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import ropekit
+from ropekit.batch import run_batch
 from ropekit.batch.index import INDEX_JSON, JOBS_DIR
 
 SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "pendulum_rope.toml"
@@ -122,7 +129,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=32)
     parser.add_argument("--duration", type=float, default=1.0, help="simulated seconds per job")
     parser.add_argument("--rounds", type=int, default=3,
-                        help="rounds of all five runs; the figures are each run's median over the rounds")
+                        help="rounds of all the runs; the figures are each run's median over the rounds")
     args = parser.parse_args()
     # an installed package's modules are compiled at install; a source tree's may not be (with
     # PYTHONDONTWRITEBYTECODE set, every process would compile ropekit again, 0.2 s each)
@@ -136,6 +143,7 @@ def main() -> None:
         path = batch_file(Path(tmp), args.jobs, args.duration)
 
         def run(name: str, options: list[str]) -> None:
+            """The command `ropekit batch` with `options`, in a fresh process."""
             out = Path(tmp) / name
             shutil.rmtree(out, ignore_errors=True)
             start = time.perf_counter()
@@ -150,6 +158,26 @@ def main() -> None:
                 if failed:
                     errors.seek(0)
                     raise SystemExit(f"{name}: ropekit batch failed: {errors.read().strip()}")
+            record(name, " ".join(options), out, wall, ends)
+
+        def run_api(name: str, workers: int) -> None:
+            """run_batch in this process, whose fork server is already running."""
+            out = Path(tmp) / name
+            shutil.rmtree(out, ignore_errors=True)
+            ends: list[tuple[float, float]] = []
+
+            def progress(event: dict) -> None:
+                if event["event"] == "job":
+                    ends.append((time.perf_counter() - start, event["wall_seconds"]))
+
+            start = time.perf_counter()
+            result = run_batch(path, out, workers=workers, progress=progress)
+            wall = time.perf_counter() - start
+            if not result.ok:
+                raise SystemExit(f"{name}: run_batch failed: {result.rows}")
+            record(name, f"run_batch(workers={workers})", out, wall, ends)
+
+        def record(name: str, options: str, out: Path, wall: float, ends: list[tuple[float, float]]) -> None:
             index = json.loads((out / INDEX_JSON).read_text())
             outputs[name] = results(out)
             walls.setdefault(name, []).append(round(wall, 3))
@@ -157,7 +185,7 @@ def main() -> None:
             phases.setdefault(name, []).append(round(max(end for end, _ in ends) - firsts[name][-1], 3))
             median = statistics.median(walls[name])
             rows[name] = {
-                "executor": name, "options": " ".join(options), "jobs": index["jobs"],
+                "executor": name, "options": options, "jobs": index["jobs"],
                 "wall_seconds": median, "wall_seconds_each_round": walls[name],
                 "jobs_per_second": round(index["jobs"] / median, 3),
                 "job_seconds_sum": round(sum(r["wall_seconds"] for r in index["rows"]), 3),
@@ -165,17 +193,21 @@ def main() -> None:
                 "jobs_phase_seconds": statistics.median(phases[name]),
             }
 
+        run_batch(path, Path(tmp) / "api_first", workers=2)  # starts this process's fork server, for good
         for _ in range(args.rounds):
             spins.append(round(spin_speedup(), 3))
             for name, options in (("pool_1", ["-j", "1"]), ("pool_2", ["-j", "2"]), ("dask_2", ["--dask-local", "2"])):
                 run(name, options)
+            run_api("api_pool_1", 1)
+            run_api("api_pool_2", 2)
             # a running cluster, as a user's would be (started after the others, so that its idle
             # workers take nothing from them); its first batch pays the workers' imports of ropekit
             with running_cluster() as address:
                 run("dask_running_first", ["--scheduler", address])
                 run("dask_running_again", ["--scheduler", address])
-    for row in rows.values():
-        row["speedup_vs_pool_1"] = round(rows["pool_1"]["wall_seconds"] / row["wall_seconds"], 3)
+    for name, row in rows.items():
+        baseline = rows["api_pool_1" if name.startswith("api_") else "pool_1"]
+        row["speedup_vs_pool_1"] = round(baseline["wall_seconds"] / row["wall_seconds"], 3)
         print(json.dumps(row), flush=True)
     one, two = rows["pool_1"], rows["pool_2"]
     speedup = two["speedup_vs_pool_1"]
@@ -200,6 +232,12 @@ def main() -> None:
         "machine_speedup_2_processes": statistics.median(spins), "machine_speedup_each_round": spins,
         "speedup_pool_2_with_machine_scaling": round(one["wall_seconds"] / (
             one["wall_seconds"] - one["jobs_phase_seconds"] + one["jobs_phase_seconds"] / statistics.median(spins)), 3),
+        # the local pool's own scaling: run_batch in a process whose fork server is running
+        "speedup_api_pool_2_warm": rows["api_pool_2"]["speedup_vs_pool_1"],
+        "speedup_api_pool_2_warm_each_round": [round(a / b, 3) for a, b in zip(walls["api_pool_1"],
+                                                                                 walls["api_pool_2"])],
+        "first_job_start_seconds_api_warm": {name: rows[name]["first_job_start_seconds"]
+                                             for name in ("api_pool_1", "api_pool_2")},
         "dask_overhead_seconds": round(overhead, 3), "goal_dask_overhead_seconds": GOAL_DASK_OVERHEAD,
         "dask_overhead_met": overhead < GOAL_DASK_OVERHEAD,
         "dask_overhead_each_round": [round(a - b, 3) for a, b in zip(walls["dask_2"], walls["pool_2"])],
