@@ -138,6 +138,23 @@ def test_run_scenes_returns_each_result_in_order(tmp_path):
     assert all(r.folder is None for r in results)
 
 
+def test_a_scripts_later_batches_fork_their_workers_from_the_same_server(tmp_path):
+    """A script pays the start once (docs/batch.md, Python): the fork server that its first batch
+    started, with ropekit and the kernels loaded, serves its later batches too."""
+    import multiprocessing.forkserver
+
+    from ropekit.batch import executors
+
+    if not executors._has_fork_server():
+        pytest.skip("workers are spawned here")
+    (tmp_path / "a.toml").write_text(cantilever_toml("a"))
+    servers = []
+    for _ in range(2):
+        assert [r.status for r in run_scenes([tmp_path / "a.toml"] * 2, workers=2)] == ["completed"] * 2
+        servers.append(multiprocessing.forkserver._forkserver._forkserver_pid)  # no public accessor
+    assert servers[0] is not None and servers[1] == servers[0]
+
+
 def test_where_workers_are_spawned_they_give_the_same_results(tmp_path, monkeypatch):
     """On macOS (and Windows) the pool spawns its workers instead of forking them from the fork
     server; the results are the same."""
