@@ -82,8 +82,7 @@ def bspline_points(r: np.ndarray, start: np.ndarray, end: np.ndarray, closed: bo
     rhs[..., -1, :] -= 2.0 * end
     bands = np.ones((3, n))  # superdiagonal, diagonal, subdiagonal (solve_banded's layout)
     bands[1] = 4.0
-    if n > 1:
-        bands[0, 1] = bands[2, -2] = 2.0
+    bands[0, 1] = bands[2, -2] = 2.0  # an open curve has n >= 2 samples (an element's two ends)
     columns = np.moveaxis(rhs, -2, 0)
     c = np.moveaxis(solve_banded((1, 1), bands, columns.reshape(n, -1)).reshape(columns.shape), 0, -2)
     return _with_phantoms(c, start, end)
