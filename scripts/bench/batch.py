@@ -210,6 +210,7 @@ def main() -> None:
         row["speedup_vs_pool_1"] = round(baseline["wall_seconds"] / row["wall_seconds"], 3)
         print(json.dumps(row), flush=True)
     one, two = rows["pool_1"], rows["pool_2"]
+    machine = statistics.median(spins)
     speedup = two["speedup_vs_pool_1"]
     overhead = rows["dask_2"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
     running = rows["dask_running_again"]["wall_seconds"] - rows["pool_2"]["wall_seconds"]
@@ -229,9 +230,9 @@ def main() -> None:
         "speedup_pool_2_with_perfect_jobs_phase": round(
             one["wall_seconds"] / (one["wall_seconds"] - one["jobs_phase_seconds"] / 2), 3),
         # the same, if the jobs' phase scaled as plain arithmetic does on this machine's two cores
-        "machine_speedup_2_processes": statistics.median(spins), "machine_speedup_each_round": spins,
+        "machine_speedup_2_processes": machine, "machine_speedup_each_round": spins,
         "speedup_pool_2_with_machine_scaling": round(one["wall_seconds"] / (
-            one["wall_seconds"] - one["jobs_phase_seconds"] + one["jobs_phase_seconds"] / statistics.median(spins)), 3),
+            one["wall_seconds"] - one["jobs_phase_seconds"] + one["jobs_phase_seconds"] / machine), 3),
         # the local pool's own scaling: run_batch in a process whose fork server is running
         "speedup_api_pool_2_warm": rows["api_pool_2"]["speedup_vs_pool_1"],
         "speedup_api_pool_2_warm_each_round": [round(a / b, 3) for a, b in zip(walls["api_pool_1"],
